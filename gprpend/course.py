@@ -8,12 +8,15 @@ optional extra (``pip install 'gprpend[course]'``); this module only drives its 
   per notebook in ``DIR/source``, and the students' version (solutions removed, checks kept) in
   ``DIR/release``, made by ``nbgrader generate_assignment``.
 - ``gprpend course grade --course DIR``: ``nbgrader autograde`` of every submission in
-  ``DIR/submitted/<student>/<assignment>/`` and a table of points per student and exercise.
+  ``DIR/submitted/<student>/<assignment>/`` and a table of points per student and exercise, then
+  the submissions whose code reveals a solution or tampers with the checker (:func:`flags`).
 """
 
 from __future__ import annotations
 
+import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -121,6 +124,44 @@ def scores(course) -> Table:
     return Table(("student", "assignment", "exercise", "points", "out of"), sorted(rows), digits=3)
 
 
+FLAGGED = {
+    "reveals a worked solution": re.compile(r"\breveal\s*\("),
+    "calls a worked solution": re.compile(r"\.solution\s*\(|\bsolution\s*\(\s*['\"]"),
+    "replaces part of the checker": re.compile(r"\bexercises\s*\.\s*\w+\s*=[^=]|setattr\s*\(|_REGISTRY|_REVEALED"),
+    "reaches into the checker's internals": re.compile(r"gprpend\.exercises\.base|from\s+gprpend\.exercises\.\w+\s+import"),
+    "turns the solved run on": re.compile(r"GPRPEND_SOLUTIONS"),
+}
+"""What :func:`flags` looks for in a submission's code cells. Points cannot see these: a student who
+copies a revealed solution, or redefines ``exercises.grade`` so that a check cell prints nothing
+(which nbgrader scores as full marks), gets the points; the instructor reads the flagged cells."""
+
+
+def flags(course) -> Table:
+    """Code cells of the submissions in ``course/submitted`` that match :data:`FLAGGED`: one row per
+    (student, assignment, cell, why), for the instructor to read before trusting the points."""
+    submitted = Path(course).expanduser().resolve() / "submitted"
+    if not submitted.is_dir():
+        raise CourseError(f"no submissions: put them in {submitted}/<student>/<assignment>/<notebook>.ipynb")
+    rows = []
+    for path in sorted(submitted.glob("*/*/*.ipynb")):
+        student, assignment = path.parent.parent.name, path.parent.name
+        try:
+            cells = json.loads(path.read_text())["cells"]
+        except (OSError, ValueError, KeyError) as exc:
+            rows.append((student, assignment, "-", f"unreadable notebook: {exc}"))
+            continue
+        for index, cell in enumerate(cells):
+            meta = cell.get("metadata", {}).get("nbgrader", {})
+            if cell.get("cell_type") != "code" or meta.get("locked"):
+                continue  # locked cells are the course's own; nbgrader restores them when grading
+            source = "".join(cell.get("source", ""))
+            for why, pattern in FLAGGED.items():
+                if pattern.search(source):
+                    rows.append((student, assignment, index, why))
+    return Table(("student", "assignment", "cell", "why"), rows,
+                 title="Submissions to read: code that reveals a solution or tampers with the checker")
+
+
 def _nbgrader_meta(grade_id: str, solution: bool, grade: bool, points: int | None = None) -> dict:
     meta = {"grade_id": grade_id, "solution": solution, "grade": grade, "locked": not solution,
             "schema_version": 3}
@@ -185,6 +226,9 @@ def main(args) -> int:
             print(f"students' release in {out}; hand out {out}/<assignment>/<assignment>.ipynb")
         else:
             print(grade(args.course).to_text())
+            found = flags(args.course)
+            print("\n" + (found.to_text() if found.rows else "No submission reveals a solution or "
+                                                             "tampers with the checker."))
     except CourseError as exc:
         print(f"gprpend course: {exc}", file=sys.stderr)
         return 2

@@ -91,3 +91,10 @@ def test_a_typical_wrong_answer_loses_the_points_and_names_the_slip(graded):
         (cell,) = [c for c in nb["cells"] if c.get("metadata", {}).get("nbgrader", {}).get("grade_id") == ex.name]
         shown = " ".join("".join(o.get("data", {}).get("text/html", "")) for o in cell["outputs"])
         assert ex.slip_message in shown, f"{ex.name}: the feedback does not name the slip: {shown[:300]}"
+
+
+def test_flags_name_the_solved_copies_and_never_an_honest_submission(graded):
+    root, _ = graded
+    found = course.flags(root).records()
+    assert {r["student"] for r in found} == {"solved"}, found  # the source notebooks call exercises.solution
+    assert {r["why"] for r in found} == {"calls a worked solution"}

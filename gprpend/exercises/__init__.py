@@ -11,9 +11,10 @@ Every notebook's exercises are registered here, one module per notebook
        mean = exercises.solution("posterior_mean", mean)
        ### END SOLUTION
 
-   ``solution(name, mean)`` leaves the student's ``mean`` alone unless the worked solution was asked
-   for (``exercises.reveal("posterior_mean")`` prints it and uses it; ``GPRPEND_SOLUTIONS=1`` is the
-   instructor's solved run). nbgrader's student release removes the region;
+   ``solution(name, mean)`` leaves the student's ``mean`` alone except in the instructor's solved run
+   (``GPRPEND_SOLUTIONS=1``). nbgrader's student release removes the region. A stuck student can
+   ``print(exercises.reveal("posterior_mean"))`` to see a worked solution and copy from it; the
+   exercise then scores no points in that kernel;
 3. the check cell (nbgrader: an autograded test cell with points): ``exercises.grade("posterior_mean",
    mean)`` shows the checker's feedback and evaluates to the points, which nbgrader records.
 

@@ -156,7 +156,12 @@ class Exercise:
     slip_message: str
 
     def grade(self, value) -> Points:
+        """The points for ``value``: all of them if the checker accepts it, none otherwise, and none
+        once this kernel revealed the worked solution (outside the instructor's solved run)."""
         feedback = self.check(value)
+        if self.name in _REVEALED and not solutions_shown():
+            note = " (You revealed the worked solution of this exercise, so it scores no points.)"
+            return Points(0, self.points, Feedback(feedback.correct, feedback.message + note))
         return Points(self.points if feedback.correct else 0, self.points, feedback)
 
 
@@ -201,16 +206,21 @@ def solutions_shown() -> bool:
 
 
 def solution(name: str, default=None):
-    """The worked solution of ``name`` if it was asked for (:func:`reveal`, or ``GPRPEND_SOLUTIONS=1``),
-    else ``default`` (the student's own answer, unchanged)."""
+    """The worked solution of ``name`` in the instructor's solved run (``GPRPEND_SOLUTIONS=1``), else
+    ``default`` (the student's own answer, unchanged). The same in the source notebooks and in the
+    students' release, whose answer cells no longer call it."""
     exercise = get(name)
-    if solutions_shown() or name in _REVEALED:
+    if solutions_shown():
         return exercise.solution()
     return default
 
 
 def reveal(name: str) -> str:
-    """Show the worked solution of ``name`` (its plain numpy code) and use it from now on."""
+    """The worked solution of ``name`` (its plain numpy code), for a student who is stuck.
+
+    The student copies what they need into the answer cell; the check still says whether the answer
+    is right, but from now on the exercise scores no points in this kernel (:meth:`Exercise.grade`).
+    """
     import inspect
 
     exercise = get(name)

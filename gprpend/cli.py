@@ -3,6 +3,7 @@
 - ``gprpend reproduce --out DIR [--fast] [--seed N] [--force]``: every figure and table, headless;
 - ``gprpend study calibration|teach|feedback [--seed N]``: one notebook's headline numbers as text;
 - ``gprpend course release|grade --course DIR``: the students' release and its grading (nbgrader);
+  ``gprpend course list``: every exercise, its notebook and points;
 - ``gprpend rehearse [--speed X]``: a live session on the simulated device, on one screen
   (:mod:`gprpend.rehearse`).
 
@@ -51,10 +52,11 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("name", choices=sorted(STUDIES), help="; ".join(f"{k}: {v}" for k, v in STUDIES.items()))
     study.add_argument("--seed", type=_seed, default=0, help="seed for every random choice (default 0)")
     course = sub.add_parser("course", help="the students' release and grading, with nbgrader")
-    course.add_argument("action", choices=("release", "grade"),
+    course.add_argument("action", choices=("release", "grade", "list"),
                         help="release: make the nbgrader course folder and the students' notebooks; "
-                             "grade: autograde the submissions in COURSE/submitted")
-    course.add_argument("--course", required=True, help="the nbgrader course folder")
+                             "grade: autograde the submissions in COURSE/submitted; "
+                             "list: every exercise with its notebook and points")
+    course.add_argument("--course", help="the nbgrader course folder (release and grade)")
     reh = sub.add_parser("rehearse", help="a live session on the simulated device (no hardware), on one screen")
     reh.add_argument("--speed", type=float, default=float("inf"),
                      help="the simulated device's pace in real-time multiples (default: as fast as it can; 1: real time)")

@@ -218,9 +218,25 @@ def notebook_problems(path) -> list[str]:
     return problems
 
 
+def exercise_list() -> Table:
+    """Every exercise of the course: notebook, name, points and what the student does."""
+    from gprpend import exercises
+
+    rows = [(e.notebook, e.name, e.points, e.task) for e in exercises.all_exercises()]
+    rows.sort(key=lambda r: r[0])
+    total = sum(r[2] for r in rows)
+    return Table(("notebook", "exercise", "points", "the student"), rows,
+                 title=f"{len(rows)} autograded exercises, {total} points in all")
+
+
 def main(args) -> int:
-    """``gprpend course release|grade --course DIR``."""
+    """``gprpend course release|grade --course DIR`` and ``gprpend course list``."""
     try:
+        if args.action == "list":
+            print(exercise_list().to_text())
+            return 0
+        if not args.course:
+            raise CourseError(f"{args.action} needs --course DIR (the nbgrader course folder)")
         if args.action == "release":
             out = release(args.course)
             print(f"students' release in {out}; hand out {out}/<assignment>/<assignment>.ipynb")

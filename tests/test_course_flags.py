@@ -40,3 +40,21 @@ def test_honest_work_and_the_course_own_locked_cells_are_not_flagged(tmp_path):
 def test_no_submissions_is_a_clear_error(tmp_path):
     with pytest.raises(course.CourseError, match="no submissions"):
         course.flags(tmp_path)
+
+
+def test_course_list_gives_every_exercise_and_the_total(capsys):
+    from gprpend import exercises
+    from gprpend.cli import main
+
+    assert main(["course", "list"]) == 0
+    out = capsys.readouterr().out
+    everything = exercises.all_exercises()
+    assert f"{len(everything)} autograded exercises, {sum(e.points for e in everything)} points" in out
+    assert all(e.name in out for e in everything)
+
+
+def test_release_and_grade_without_a_course_folder_say_so(capsys):
+    from gprpend.cli import main
+
+    assert main(["course", "grade"]) == 2
+    assert "needs --course DIR" in capsys.readouterr().err

@@ -75,13 +75,19 @@ def finite(name: str, value) -> float:
     return value
 
 
-def rng_from(seed) -> np.random.Generator:
-    """Return a ``numpy.random.Generator`` from a seed, a Generator, or None (fresh entropy)."""
+def rng_from(seed, name: str = "seed") -> np.random.Generator:
+    """Return a ``numpy.random.Generator`` from a seed (an integer >= 0), a Generator, or None
+    (fresh entropy). Anything else gets an error that names ``name``: a TypeError for a float, a
+    bool or text, a ValueError for a negative integer (numpy's own message would not say which)."""
     if isinstance(seed, np.random.Generator):
         return seed
-    if seed is None or (isinstance(seed, numbers.Integral) and not isinstance(seed, bool)):
-        return np.random.default_rng(seed)
-    raise TypeError(f"seed must be None, an int or a numpy Generator, got {type(seed).__name__}")
+    if seed is None:
+        return np.random.default_rng()
+    if isinstance(seed, numbers.Integral) and not isinstance(seed, (bool, np.bool_)):
+        if seed < 0:
+            raise ValueError(f"{name} must be None, an integer >= 0 or a numpy Generator, got {seed}")
+        return np.random.default_rng(int(seed))
+    raise TypeError(f"{name} must be None, an int or a numpy Generator, got {type(seed).__name__}")
 
 
 def integer(name: str, value, minimum: int | None = None, maximum: int | None = None) -> int:
@@ -181,9 +187,7 @@ def real_array(name: str, value) -> np.ndarray:
 def seed(name: str, value):
     """Return ``value`` if it is a valid seed: None, an integer >= 0 or a numpy Generator.
 
-    The checks :func:`rng_from` leaves to numpy (a negative integer), made here with the name.
+    The same checks as :func:`rng_from`, without making a Generator.
     """
-    if isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_)) and value < 0:
-        raise ValueError(f"{name} must be None, an integer >= 0 or a numpy Generator, got {value}")
-    rng_from(value)  # the type check
+    rng_from(value, name)
     return value

@@ -135,3 +135,11 @@ class FakeNidaqmx(sim.SimulatedDevice):
         data = self.events[last][2]["data"]
         later = [a for role, a, _ in self.events[last + 1:] if role in ao_roles and a in ("write", "start")]
         return np.ndim(data) == 0 and float(data) == 0.0 and not later and self.ao_volts == 0.0
+
+
+def sign_checked(rig):
+    """``rig`` as if :func:`~gprpend.plants.daq.first_move_check` had passed on it, so that tests of
+    something else can run closed loop on a fake motor without playing the check's 2.9 s first
+    (tests of the gate itself, in test_rig_safety.py, run the real check)."""
+    rig._sign_checked = True
+    return rig

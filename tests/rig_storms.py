@@ -5,7 +5,8 @@ The child (``python rig_storms.py MODE JOURNAL [SPEED]``) sets its signal handle
 kernel running a cell has them (SIGINT raises KeyboardInterrupt, SIGTERM and SIGHUP end the
 process, even if the parent ignores them, as a background job's SIGINT is), opens a rig on a
 :class:`~gprpend.plants.simulated_daq.SimulatedDevice` that writes its state to JOURNAL after every
-driver call, prints ``ready`` and makes one run: MODE ``playback`` plays a 0.45 V sine for 6 s,
+driver call (and, for closed loop, runs :func:`~gprpend.plants.daq.first_move_check`, as a
+notebook does), prints ``ready`` and makes one run: MODE ``playback`` plays a 0.45 V sine for 6 s,
 ``closed`` runs the package's PD (10 rad/s bandwidth) along a 0.6 rad sine for 6 s; soft limits
 +-1.5 rad, which the run stays well inside unless something leaks. A KeyboardInterrupt
 propagates, as it ends a cell.
@@ -34,7 +35,7 @@ DURATION = 6.0  # s: longer than any storm takes to begin (the tests wait at mos
 def child(mode: str, journal: str, speed: float = 1.0) -> None:
     from gprpend import feedback, teach
     from gprpend.motion import Motion
-    from gprpend.plants.daq import LiveRig, SafetyLimits
+    from gprpend.plants.daq import LiveRig, SafetyLimits, first_move_check
     from gprpend.plants.simulated_daq import SimulatedDevice
 
     signal.signal(signal.SIGINT, signal.default_int_handler)
@@ -43,6 +44,8 @@ def child(mode: str, journal: str, speed: float = 1.0) -> None:
     device = SimulatedDevice(speed=speed, journal=journal)
     limits = SafetyLimits(min_angle=-LIMIT, max_angle=LIMIT, max_lag=0.1)  # a loaded machine must not trip it
     rig = LiveRig(limits=limits, nidaqmx_module=device)
+    if mode != "playback":  # closed loop needs the loop sign checked, as in a notebook
+        assert first_move_check(rig).passed
     n = int(DURATION * rig.sample_rate)
     t = np.arange(n) / rig.sample_rate
     w = 2 * math.pi * 0.5

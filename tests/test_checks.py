@@ -49,3 +49,20 @@ def test_choice_and_feature_names():
 def test_library_calls_name_the_bad_argument(call, name):
     with pytest.raises((TypeError, ValueError), match=name):
         call()
+
+
+@pytest.mark.parametrize("check", [lambda v: checks.rng_from(v), lambda v: checks.seed("seed", v)])
+def test_a_negative_seed_gets_the_packages_error_not_numpys(check):
+    with pytest.raises(ValueError, match=r"seed must be None, an integer >= 0 or a numpy Generator, got -1"):
+        check(-1)
+    with pytest.raises(TypeError, match="seed must be None"):
+        check(1.5)
+    with pytest.raises(TypeError, match="seed must be None"):
+        check(True)
+
+
+def test_rng_from_gives_the_same_numbers_for_the_same_seed_and_passes_a_generator_through():
+    assert checks.rng_from(3).random() == checks.rng_from(np.int64(3)).random()
+    g = np.random.default_rng(0)
+    assert checks.rng_from(g) is g
+    assert isinstance(checks.rng_from(None), np.random.Generator)

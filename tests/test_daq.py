@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import fake_nidaqmx
-from fake_nidaqmx import AcquisitionType, AngleUnits, EncoderType, FakeNidaqmx, TerminalConfiguration
+from fake_nidaqmx import AcquisitionType, AngleUnits, EncoderType, FakeNidaqmx, TerminalConfiguration, sign_checked
 from gprpend.plants import daq
 from gprpend.plants.base import Plant
 from gprpend.plants.daq import (DaqConfig, FirstMoveResult, LiveRig, RigTripped, RigUnavailable, SafetyLimits,
@@ -23,8 +23,10 @@ CLOCK = "/Dev1/ai/SampleClock"
 
 
 def open_rig(fake=None, config=None, **limits):
+    """A fake device and a rig on it, its loop sign taken as checked (see fake_nidaqmx.sign_checked)."""
     fake = FakeNidaqmx() if fake is None else fake
-    return fake, LiveRig(config=config, limits=SafetyLimits(**limits) if limits else None, nidaqmx_module=fake)
+    rig = LiveRig(config=config, limits=SafetyLimits(**limits) if limits else None, nidaqmx_module=fake)
+    return fake, sign_checked(rig)
 
 
 def calls(fake, task, action):
@@ -70,6 +72,17 @@ def test_encoder_conversion_motor_and_output_shaft():
 def test_bad_config_names_the_argument(kwargs, match):
     with pytest.raises((ValueError, TypeError), match=match):
         DaqConfig(**kwargs)
+
+
+@pytest.mark.parametrize("field, bad, good", [("pulses_per_rev", 99, 100), ("pulses_per_rev", 10_001, 10_000),
+                                             ("gear_ratio", 0.99, 1.0), ("gear_ratio", 200.5, 200.0),
+                                             ("gear_ratio", math.inf, 30.0), ("gear_ratio", math.nan, 30.0),
+                                             ("sample_rate", 249.0, 250.0), ("sample_rate", 1001.0, 1000.0),
+                                             ("fsr_range", (-10.5, 10.0), (-10.0, 10.0))])
+def test_every_config_number_has_a_physical_bound_and_the_error_names_it(field, bad, good):
+    with pytest.raises(ValueError, match=field):
+        DaqConfig(**{field: bad})
+    assert getattr(DaqConfig(**{field: good}), field) == good
 
 
 BOUNDS = {"max_volts": 10.0, "max_slew": 1.0, "max_speed": 124 * 2 * math.pi / 60, "max_lag": 0.1,
@@ -237,6 +250,22 @@ def test_status_without_device_lists_what_it_saw():
 def test_status_never_raises():
     assert hardware_status(nidaqmx_module=object())[0] is False
     assert hardware_status(config="Dev1")[0] is False
+
+
+@pytest.mark.parametrize("value", [None, "", "0", "yes", " 1 "])
+def test_the_live_rig_is_offered_only_with_the_instructors_variable_and_hardware(monkeypatch, value):
+    if value is None:
+        monkeypatch.delenv("GPRPEND_ALLOW_LIVE", raising=False)
+    else:
+        monkeypatch.setenv("GPRPEND_ALLOW_LIVE", value)
+    ok, reason = daq.live_allowed(nidaqmx_module=FakeNidaqmx())
+    if value == " 1 ":
+        assert ok and "ready" in reason
+    else:
+        assert not ok and "GPRPEND_ALLOW_LIVE=1" in reason
+    monkeypatch.setenv("GPRPEND_ALLOW_LIVE", "1")  # the variable alone is not enough
+    ok, reason = daq.live_allowed(nidaqmx_module=FakeNidaqmx(driver=False))
+    assert not ok and "NI-DAQmx" in reason
 
 
 # -- playback: configuration, shared clock, recording --------------------------------------------
@@ -643,13 +672,37 @@ def test_record_holds_zero_and_records_the_fsr():
 def test_first_move_check_reports_counts_both_ways():
     fake, rig = open_rig(FakeNidaqmx(ticks_per_volt=2.0))
     result = first_move_check(rig, volts=1.0)
-    assert isinstance(result, FirstMoveResult) and result.moved
+    assert isinstance(result, FirstMoveResult) and result.moved and result.passed
     assert result.counts_positive > 0 > result.counts_negative
-    # ramps of 0.25 s and a 0.5 s hold: 0.75 s of full-volt equivalent = 375 samples * 2 ticks
-    assert result.counts_positive == pytest.approx(750, abs=4)
-    assert result.message.startswith("OK") and "+750 counts" in result.message
+    # ramps of 0.25 s and a 0.2 s hold: 0.45 s of full-volt equivalent = 225 samples * 2 ticks
+    assert result.counts_positive == pytest.approx(450, abs=4)
+    assert result.message.startswith("OK") and "+450 counts" in result.message
     assert np.max(np.abs(result.recording.command)) == pytest.approx(1.0)
     assert fake.last_write_is_zero_and_final()
+
+
+@pytest.mark.parametrize("ticks_per_volt, encoder_sign, passes", [(2.0, 1, True), (-2.0, 1, False),
+                                                                   (-2.0, -1, True), (2.0, -1, False)])
+def test_first_move_check_passes_only_when_plus_volts_read_positive(ticks_per_volt, encoder_sign, passes):
+    fake = FakeNidaqmx(ticks_per_volt=ticks_per_volt)
+    rig = LiveRig(DaqConfig(encoder_sign=encoder_sign), nidaqmx_module=fake)
+    result = first_move_check(rig)
+    assert result.moved and result.passed is passes and rig.first_move_passed is passes
+    assert result.message.startswith("OK" if passes else "REVERSED")
+    assert (result.counts_positive > 0 > result.counts_negative) is passes
+    assert fake.last_write_is_zero_and_final()
+    rig.close()
+
+
+def test_a_check_that_does_not_pass_takes_back_an_earlier_pass():
+    fake = FakeNidaqmx(ticks_per_volt=2.0)
+    rig = LiveRig(nidaqmx_module=fake)
+    assert first_move_check(rig).passed and rig.first_move_passed
+    fake.motor.ticks_per_volt = 0.0                         # the drive was switched off since
+    assert not first_move_check(rig).passed and not rig.first_move_passed
+    with pytest.raises(daq.LoopSignUnchecked, match="The last check said 'no motion detected'"):
+        rig.run(controller=lambda k, t, a: 0.0, n_samples=5)
+    rig.close()
 
 
 def test_first_move_check_says_what_to_check_when_nothing_moves():

@@ -21,8 +21,9 @@ from gprpend.studies.calibration import departure_study
 
 import fake_nidaqmx
 import rig_storms
-from fake_nidaqmx import FakeNidaqmx
+from fake_nidaqmx import FakeNidaqmx, sign_checked
 from gprpend import calibration, feedback, teach
+from gprpend.plants import daq
 from gprpend.motion import Motion
 from gprpend.plants.daq import LiveRig, RigTripped, RigUnavailable, SafetyLimits
 from gprpend.plants.simulated_daq import SimulatedDevice
@@ -34,7 +35,7 @@ pytestmark = pytest.mark.skipif(not hasattr(signal, "SIGHUP"), reason="POSIX sig
 def sim_rig(call_cost=0.003, **limits):
     device = SimulatedDevice(speed=math.inf, call_cost=call_cost)
     limits.setdefault("max_speed", 12.9)
-    return device, LiveRig(limits=SafetyLimits(**limits), nidaqmx_module=device)
+    return device, sign_checked(LiveRig(limits=SafetyLimits(**limits), nidaqmx_module=device))
 
 
 def only_the_idle_counter_is_open(device) -> bool:
@@ -74,6 +75,59 @@ def test_stop_latency_from_the_crossing_sample_to_zero_volts_is_under_25_ms_at_3
     assert 0 < min(latencies) and max(latencies) < 0.025, latencies
 
 
+# -- the loop-sign gate: closed loop only after first_move_check passed ------------------------------------
+
+def hold_at(target):
+    return lambda k, t, angle: 3.0 * (target - angle)  # a P controller: negative feedback if +V reads +
+
+
+def test_closed_loop_is_refused_until_first_move_check_passes_and_then_holds_the_link():
+    device = SimulatedDevice(speed=math.inf)
+    rig = LiveRig(nidaqmx_module=device)
+    assert not rig.first_move_passed
+    rig.run(np.zeros(50))  # playback needs no check (the check is one)
+    with pytest.raises(daq.LoopSignUnchecked, match=r"print\(first_move_check\(rig\).message\)"):
+        rig.run(controller=hold_at(0.0), n_samples=100)
+    assert device.ao_volts == 0.0 and only_the_idle_counter_is_open(device)
+    result = daq.first_move_check(rig)
+    assert result.passed and result.message.startswith("OK") and "clockwise" in result.message
+    assert result.counts_positive > 0 > result.counts_negative and device.ao_volts == 0.0
+    start = rig.angle
+    rec = rig.run(controller=hold_at(start + 0.2), n_samples=1000)
+    assert rec.angle[-1] == pytest.approx(start + 0.2, abs=0.05)  # negative feedback: it gets there
+    assert device.ao_volts == 0.0 and only_the_idle_counter_is_open(device)
+    rig.close()
+    with pytest.raises(RuntimeError, match="closed"):  # a new rig must check again
+        rig.run(controller=hold_at(0.0), n_samples=5)
+    rig = LiveRig(nidaqmx_module=device)
+    with pytest.raises(daq.LoopSignUnchecked):
+        rig.run(controller=hold_at(0.0), n_samples=5)
+    rig.close()
+
+
+@pytest.mark.parametrize("wired", ["drive", "encoder"])
+def test_a_reversed_drive_or_encoder_fails_the_check_says_what_to_fix_and_keeps_closed_loop_refused(wired):
+    device = SimulatedDevice(speed=math.inf, **{f"{wired}_sign": -1})
+    rig = LiveRig(nidaqmx_module=device)
+    result = daq.first_move_check(rig)
+    assert result.moved and not result.passed and not rig.first_move_passed
+    assert result.counts_positive < 0 < result.counts_negative
+    message = result.message
+    assert message.startswith("REVERSED") and "closed loop stays refused" in message
+    assert "turns clockwise" in message and "DaqConfig(encoder_sign=-1)" in message  # the encoder's fix
+    assert "turns counter-clockwise" in message and "wiring" in message  # the drive's fix
+    assert device.ao_volts == 0.0 and only_the_idle_counter_is_open(device)
+    with pytest.raises(daq.LoopSignUnchecked, match="The last check said 'REVERSED'"):
+        rig.run(controller=hold_at(0.0), n_samples=100)
+    assert device.ao_volts == 0.0 and only_the_idle_counter_is_open(device)
+    rig.close()
+    if wired == "encoder":  # the fix the message gives for an encoder read backwards
+        rig = LiveRig(daq.DaqConfig(encoder_sign=-1), nidaqmx_module=device)
+        assert daq.first_move_check(rig).passed
+        rig.close()
+    assert device.ao_volts == 0.0 and device.open_tasks() == []
+
+
 # -- signals at every driver call of a run ---------------------------------------------------------------
 
 class SignalsAtCall(FakeNidaqmx):
@@ -103,7 +157,7 @@ def one_run(rig, mode):
 @pytest.mark.parametrize("mode", ["playback", "closed_loop"])
 def test_a_sigint_storm_landing_at_any_driver_call_of_a_run_ends_at_zero_volts_with_no_task_leaked(mode):
     probe = SignalsAtCall(ticks_per_volt=20.0)
-    rig = LiveRig(limits=SafetyLimits(max_volts=2.0, max_slew=1.0), nidaqmx_module=probe)
+    rig = sign_checked(LiveRig(limits=SafetyLimits(max_volts=2.0, max_slew=1.0), nidaqmx_module=probe))
     before = probe.calls
     one_run(rig, mode)
     calls = probe.calls - before  # every driver call of one run: setup, loop, stop
@@ -112,7 +166,7 @@ def test_a_sigint_storm_landing_at_any_driver_call_of_a_run_ends_at_zero_volts_w
     storm = [(0, signal.SIGINT), (1, signal.SIGINT), (2, signal.SIGINT), (5, signal.SIGINT), (9, signal.SIGINT)]
     for first in range(calls):
         device = SignalsAtCall(ticks_per_volt=20.0)
-        rig = LiveRig(limits=SafetyLimits(max_volts=2.0, max_slew=1.0), nidaqmx_module=device)
+        rig = sign_checked(LiveRig(limits=SafetyLimits(max_volts=2.0, max_slew=1.0), nidaqmx_module=device))
         device.start, device.signals = device.calls + first, storm
         with pytest.raises(KeyboardInterrupt):
             one_run(rig, mode)
@@ -143,14 +197,14 @@ class FaultAtCall(FakeNidaqmx):
 @pytest.mark.parametrize("fault", ["interrupt", "driver error"])
 def test_a_driver_call_failing_at_any_point_of_a_run_or_its_stop_still_ends_at_zero_volts(mode, fault):
     probe = FaultAtCall(ticks_per_volt=20.0)
-    rig = LiveRig(limits=SafetyLimits(max_volts=2.0, max_slew=1.0), nidaqmx_module=probe)
+    rig = sign_checked(LiveRig(limits=SafetyLimits(max_volts=2.0, max_slew=1.0), nidaqmx_module=probe))
     before = probe.calls
     one_run(rig, mode)
     calls = probe.calls - before
     rig.close()
     for at in range(calls):
         device = FaultAtCall(ticks_per_volt=20.0)
-        rig = LiveRig(limits=SafetyLimits(max_volts=2.0, max_slew=1.0), nidaqmx_module=device)
+        rig = sign_checked(LiveRig(limits=SafetyLimits(max_volts=2.0, max_slew=1.0), nidaqmx_module=device))
         device.at = device.calls + at
         device.fault = KeyboardInterrupt() if fault == "interrupt" else fake_nidaqmx.DaqError("USB hiccup", -50405)
         try:
@@ -197,7 +251,7 @@ def test_sigterm_with_a_handler_of_the_programs_own_stops_the_run_and_reaches_th
     saved = signal.signal(signal.SIGTERM, lambda s, f: seen.append(s))
     try:
         device = SignalsAtCall(ticks_per_volt=20.0)
-        rig = LiveRig(limits=SafetyLimits(max_volts=2.0, max_slew=1.0), nidaqmx_module=device)
+        rig = sign_checked(LiveRig(limits=SafetyLimits(max_volts=2.0, max_slew=1.0), nidaqmx_module=device))
         device.start = device.calls + 25
         device.signals = [(0, signal.SIGTERM), (3, signal.SIGTERM), (4, signal.SIGHUP)]
         signal.signal(signal.SIGHUP, signal.SIG_IGN)  # nohup: SIGHUP stays ignored
@@ -311,10 +365,11 @@ def test_sigint_storms_sigterm_and_sighup_against_a_child_process_end_at_zero_vo
 SELF_SIGNAL = """
 import json, signal, sys
 import numpy as np
-from gprpend.plants.daq import LiveRig, SafetyLimits
+from gprpend.plants.daq import LiveRig, SafetyLimits, first_move_check
 from gprpend.plants.simulated_daq import SimulatedDevice
 device = SimulatedDevice(speed=float("inf"), journal=sys.argv[1])
 rig = LiveRig(limits=SafetyLimits(max_volts=2.0), nidaqmx_module=device)
+assert first_move_check(rig).passed
 def controller(k, t, angle):
     if k == 100:
         signal.raise_signal(getattr(signal, sys.argv[2]))

@@ -92,6 +92,7 @@ import itertools
 import logging
 import math
 import numbers
+import os
 import threading
 from dataclasses import dataclass
 
@@ -121,6 +122,11 @@ class RigUnavailable(RuntimeError):
     """The live rig cannot be opened: nidaqmx, the NI-DAQmx driver or the device is missing."""
 
 
+class LoopSignUnchecked(RuntimeError):
+    """A closed-loop run was refused: :func:`first_move_check` has not passed on this rig since it
+    was opened (with a reversed loop sign the package's PD is positive feedback and runs away)."""
+
+
 class RigTripped(RuntimeError):
     """A safety trip (or a signal, or :meth:`LiveRig.stop`) stopped a run, or refused to start it;
     AO0 was set to 0 V. ``reason`` says why; ``recording`` holds the samples read up to the trip
@@ -148,6 +154,12 @@ class DaqConfig:
     - ``fsr_channel``, ``fsr_range``, ``fsr_terminal``: the AI channel of the force-sensing
       resistor, its range, V, and its terminal configuration (``"RSE"``, ``"NRSE"`` or ``"DIFF"``);
     - ``sample_rate``: Hz (500 on the thesis's rig).
+
+    Each number has a bound (:mod:`gprpend.plants.spec`), and a value outside it raises ValueError
+    naming the field: ``pulses_per_rev`` 100..10,000, ``gear_ratio`` 1..200, ``sample_rate``
+    250..1000 Hz, ``command_range`` and ``fsr_range`` inside +-10 V. A wrong encoder count or gear
+    ratio scales every angle, and so every soft limit: the bounds catch typos, not a ratio that is
+    off by a factor of two, which :func:`first_move_check`'s degrees (compare with the link) show.
     """
 
     device: str = "Dev1"
@@ -174,15 +186,25 @@ class DaqConfig:
         lo, hi = self.command_range
         if lo < -ABSOLUTE_MAX_VOLTS or hi > ABSOLUTE_MAX_VOLTS:
             raise ValueError(f"command_range must lie inside [-10, 10] V (the drive's input), got {self.command_range}")
+        lo, hi = self.fsr_range
+        if lo < spec.AI_RANGE[0] or hi > spec.AI_RANGE[1]:
+            raise ValueError(f"fsr_range must lie inside {list(spec.AI_RANGE)} V (the board's widest AI range), "
+                             f"got {self.fsr_range}")
         _positive_int("pulses_per_rev", self.pulses_per_rev)
+        _within("pulses_per_rev", self.pulses_per_rev, spec.ENCODER_CPR_RANGE,
+                "encoder pulses per revolution (1024 on the thesis's rig; pulses, not X4 counts)")
         if self.encoder_on not in spec.ENCODER_PLACEMENTS:
             raise ValueError(f"encoder_on must be 'motor' or 'output', got {self.encoder_on!r}")
-        object.__setattr__(self, "gear_ratio", positive("gear_ratio", self.gear_ratio))
+        gear = _within("gear_ratio", positive("gear_ratio", self.gear_ratio), spec.GEAR_RATIO_RANGE,
+                       "motor revolutions per output revolution (a reduction)")
+        object.__setattr__(self, "gear_ratio", gear)
         if self.encoder_sign not in (1, -1) or isinstance(self.encoder_sign, bool):
             raise ValueError(f"encoder_sign must be +1 or -1, got {self.encoder_sign!r}")
         if self.fsr_terminal not in _TERMINALS:
             raise ValueError(f"fsr_terminal must be one of {_TERMINALS}, got {self.fsr_terminal!r}")
-        object.__setattr__(self, "sample_rate", positive("sample_rate", self.sample_rate))
+        rate = _within("sample_rate", positive("sample_rate", self.sample_rate), spec.SAMPLE_RATE_RANGE,
+                       "Hz (500 on the thesis's rig)")
+        object.__setattr__(self, "sample_rate", rate)
 
     @property
     def counts_per_rad(self) -> float:
@@ -271,6 +293,15 @@ def _bounded(name: str, value, bound: float, why: str) -> float:
     value = positive(name, value)
     if value > bound:
         raise ValueError(f"{name} must be at most {bound:.4g} {why}; got {value}")
+    return value
+
+
+def _within(name: str, value, bounds: tuple, what: str):
+    """``value`` if ``bounds[0] <= value <= bounds[1]``, else ValueError naming ``name`` and the bounds."""
+    lo, hi = bounds
+    if not lo <= value <= hi:
+        raise ValueError(f"{name} must be from {lo:g} to {hi:g}, {what}; got {value!r}. A wrong value scales "
+                         f"every angle, and with them the soft limits and the speed trip")
     return value
 
 
@@ -382,6 +413,26 @@ def hardware_status(config: DaqConfig | None = None, *, nidaqmx_module=None) -> 
         return True, f"NI-DAQmx {version}, {product} {config.device!r} ready"
     except Exception as exc:  # never let a status check crash a notebook
         return False, f"could not check the rig: {type(exc).__name__}: {exc}"
+
+
+ALLOW_LIVE_ENV = "GPRPEND_ALLOW_LIVE"
+"""Environment variable: ``1`` lets the notebooks' plant chooser offer the live rig (instructors
+start JupyterLab with it at the rig; a students' release never sets it)."""
+
+
+def live_allowed(config: DaqConfig | None = None, *, nidaqmx_module=None) -> tuple[bool, str]:
+    """Whether the notebooks' plant chooser may offer the live rig: ``(True, description)`` only
+    when ``GPRPEND_ALLOW_LIVE=1`` is set AND :func:`hardware_status` finds the rig; otherwise
+    ``(False, why)``. Never raises; checks the variable first, so without it nidaqmx is not even
+    imported. (``LiveRig(...)`` itself does not look at the variable: an instructor's deliberate
+    call from Python works without it.)
+    """
+    value = os.environ.get(ALLOW_LIVE_ENV, "").strip()
+    if value != "1":
+        shown = f" (it is {value!r})" if value else ""
+        return False, (f"the live rig is for instructors at the rig: start JupyterLab with {ALLOW_LIVE_ENV}=1 "
+                       f"to offer it{shown}")
+    return hardware_status(config, nidaqmx_module=nidaqmx_module)
 
 
 def _version_text(version) -> str:
@@ -519,6 +570,8 @@ class LiveRig:
         self._run_thread = None
         self._stop_requested = self._close_requested = False
         self._closed = False
+        self._sign_checked = False    # first_move_check passed on this rig (closed loop needs it)
+        self._sign_failure = None     # the last failed check's message, for the refusal
         try:
             with _guard():
                 try:
@@ -611,11 +664,31 @@ class LiveRig:
         """Ask a run in another thread to stop (AO0 to 0 V within one driver read). Safe from any thread."""
         self._stop_requested = True
 
+    @property
+    def first_move_passed(self) -> bool:
+        """True once :func:`first_move_check` has passed on this rig (since it was opened; a later
+        failed check makes it False again). Closed-loop runs need it."""
+        return self._sign_checked
+
     def run(self, command=None, *, controller: Controller | None = None,
             n_samples: int | None = None) -> Recording:
-        """Play ``command`` (V, one per sample) or run ``controller`` for ``n_samples`` samples."""
+        """Play ``command`` (V, one per sample) or run ``controller`` for ``n_samples`` samples.
+
+        A closed-loop run raises :class:`LoopSignUnchecked` unless :func:`first_move_check` passed
+        on this rig since it was opened (playback is always allowed: the check itself is one).
+        """
         cmd, n = drive_plan(command, controller, n_samples)
         self._check_open()
+        if cmd is None and not self._sign_checked:
+            last = (f" The last check said {self._sign_failure!r}: print its .message for what to fix."
+                    if self._sign_failure else "")
+            raise LoopSignUnchecked(
+                "closed loop refused: first_move_check has not passed on this rig since it was opened. With the "
+                "link hanging free and at rest, run print(first_move_check(rig).message) (from "
+                "gprpend.plants.daq): it plays a small +V then -V pulse open loop and passes only if +V moves the "
+                "angle positive. "
+                "With a reversed sign, feedback pushes the link away from its target until the speed "
+                "trip." + last)
         if cmd is not None:
             sent = limit_commands(cmd, self.limits)
             return self._operate(lambda guard: self._playback(guard, sent, cmd, "playback", monitor=True))
@@ -1098,23 +1171,35 @@ class LiveRig:
 
 @dataclass(frozen=True, eq=False)
 class FirstMoveResult:
-    """What :func:`first_move_check` saw: encoder counts moved by the + and - pulses, and a verdict."""
+    """What :func:`first_move_check` saw: encoder counts moved by the + and - pulses (in the angle's
+    sign), whether both pulses moved the link, whether the check passed (+V moved the angle
+    positive and -V negative), the message to print, and the recording of the check."""
 
     counts_positive: int
     counts_negative: int
     moved: bool
     message: str
     recording: Recording
+    passed: bool = False
 
 
-def first_move_check(rig: LiveRig, volts: float = 1.0, ramp: float = 0.25, hold: float = 0.5,
+def first_move_check(rig: LiveRig, volts: float = 0.5, ramp: float = 0.25, hold: float = 0.2,
                      rest: float = 0.5, min_counts: int = 4) -> FirstMoveResult:
-    """Send a small, slow +volts then -volts pulse and report how many encoder counts each moved.
+    """Send a small, slow +volts then -volts pulse; pass only if +V moved the angle positive and -V
+    negative, the package's target polarity (``spec.POLARITY``).
 
     The waveform (``rest`` s at 0 V, a ``ramp`` s ramp to ``+volts``, ``hold`` s, a ramp back,
-    ``rest`` s, then the same with ``-volts``) is played with the rig's safety limits armed. A
-    pulse "moved" the link if its counts changed by at least ``min_counts`` (4 = one encoder pulse
-    with X4 decoding). The message says what to check when nothing moved.
+    ``rest`` s, then the same with ``-volts``, 2.9 s with the defaults) is played open loop with
+    the rig's safety limits armed. On the twin's numbers the defaults turn the link about +30 deg
+    and then -47 deg at 2.4 rad/s at most (1 V for 0.5 s would run it to the speed trip); a rig
+    whose friction holds it at 0.5 V says "no motion" and asks for more volts. A pulse "moved" the link if its counts changed by at least ``min_counts``
+    (4 = one encoder pulse with X4 decoding). A pass lets the rig run closed loop
+    (:attr:`LiveRig.first_move_passed`); any other outcome refuses closed loop until a check
+    passes. The message says what to fix: on a reversed sign, the drive's polarity (in the
+    wiring: the link visibly turns counter-clockwise at +V) or the encoder's
+    (``DaqConfig(encoder_sign=...)``: the link turns clockwise at +V but reads negative). The
+    software cannot see which way the link turns, only what the encoder reads: watch the link
+    during the + pulse (both reversed at once reads right and passes, but pushes then read positive).
     """
     if not isinstance(rig, LiveRig):
         raise TypeError(f"rig must be a LiveRig, got {type(rig).__name__}")
@@ -1128,18 +1213,31 @@ def first_move_check(rig: LiveRig, volts: float = 1.0, ramp: float = 0.25, hold:
     knots_v = np.array([0, 0, 1, 1, 0, 0, -1, -1, 0, 0]) * volts
     n = int(round(knots_t[-1] * rate)) + 1
     command = np.interp(np.arange(n) / rate, knots_t, knots_v)
+    rig._sign_checked = False  # a check in progress (or one that trips) is no pass
     rec = rig.run(command)
     middle = int(round(knots_t[5] * rate))  # end of the rest after the + pulse
     counts = rec.counts
     up = int(counts[middle] - counts[0])
     down = int(counts[-1] - counts[middle])
     moved = abs(up) >= min_counts and abs(down) >= min_counts
+    passed = moved and up > 0 > down
     deg = 360.0 / rig.config.counts_per_output_rev
-    seen = (f"+{volts:g} V moved the encoder {up:+d} counts ({up * deg:+.2f} deg of output shaft), "
-            f"-{volts:g} V moved it {down:+d} counts ({down * deg:+.2f} deg)")
+    sign = rig.config.encoder_sign
+    seen = (f"+{volts:g} V moved the angle {up:+d} counts ({up * deg:+.1f} deg), "
+            f"-{volts:g} V {down:+d} counts ({down * deg:+.1f} deg)")
     fsr = f"FSR read {rec.fsr.min():.2f}..{rec.fsr.max():.2f} V (about 0 V when untouched)"
-    if moved and np.sign(up) != np.sign(down):
-        message = f"OK: {seen}. {fsr}."
+    if passed:
+        message = (f"OK: {seen}: +V reads positive, closed loop allowed. Check by eye that the link turned "
+                   f"clockwise (seen from the front) at +{volts:g} V: if it turned counter-clockwise, the drive "
+                   f"AND the encoder are both reversed; reverse the drive's polarity in the wiring and set "
+                   f"DaqConfig(encoder_sign={-sign}). {fsr}.")
+    elif moved and up < 0 < down:
+        message = (f"REVERSED: {seen}: +V reads negative, so feedback would push the link away from its target; "
+                   f"closed loop stays refused. Run the check again and watch the link at +{volts:g} V. If it "
+                   f"turns clockwise (seen from the front), the encoder reads backwards: close the rig and open it "
+                   f"with DaqConfig(encoder_sign={-sign}) (a notebook's PlantChooser(rig_config=...)). If it turns counter-clockwise, the drive's polarity is "
+                   f"reversed: fix it in the wiring (the drive's command input + and -), keep "
+                   f"encoder_sign={sign}. {fsr}.")
     elif moved:
         message = (f"moved, but the same way for both signs: {seen}. Check that AO0 drives the command input "
                    f"(not an enable or a speed-limit input) and that the link is not resting on a stop. {fsr}.")
@@ -1150,4 +1248,6 @@ def first_move_check(rig: LiveRig, volts: float = 1.0, ramp: float = 0.25, hold:
                    f"that the encoder's A and B go to {wiring['encoder_a']} and {wiring['encoder_b']} "
                    f"with its 5 V and ground, and if all that is right, try a larger "
                    f"volts: gear friction may hold the link at {volts:g} V. {fsr}.")
-    return FirstMoveResult(up, down, moved, message, rec)
+    rig._sign_checked = passed
+    rig._sign_failure = None if passed else message.split(":")[0]
+    return FirstMoveResult(up, down, moved, message, rec, passed)

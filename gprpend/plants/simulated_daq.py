@@ -246,13 +246,22 @@ class SimulatedDevice:
     - ``device``: the device's name; ``hand``: pushes during teaching sessions (or None);
     - ``journal``: a file path to write :meth:`state` to after every call (or None);
     - ``record_calls``: keep every call in :attr:`events`;
-    - ``physics``: replaces the twin with another object of :class:`TwinPhysics`' interface.
+    - ``physics``: replaces the twin with another object of :class:`TwinPhysics`' interface;
+    - ``drive_sign``, ``encoder_sign``: +1 (default) wired to the package's polarity
+      (``spec.POLARITY``: +V turns the link clockwise and the encoder reads clockwise positive), -1
+      wired the other way round: the drive turns the link counter-clockwise at +V, or the encoder
+      reads clockwise negative. :func:`gprpend.plants.daq.first_move_check` must catch either.
     """
 
     READ_ALL_AVAILABLE = READ_ALL_AVAILABLE
 
     def __init__(self, twin=None, *, speed: float = 1.0, call_cost: float = spec.USB_CALL_TIME,
-                 device: str = "Dev1", hand=None, journal=None, record_calls: bool = False, physics=None):
+                 device: str = "Dev1", hand=None, journal=None, record_calls: bool = False, physics=None,
+                 drive_sign: int = 1, encoder_sign: int = 1):
+        for name, value in (("drive_sign", drive_sign), ("encoder_sign", encoder_sign)):
+            if value not in (1, -1) or isinstance(value, bool):
+                raise ValueError(f"{name} must be +1 or -1 (-1: wired the other way round), got {value!r}")
+        self.drive_sign, self.encoder_sign = int(drive_sign), int(encoder_sign)
         call_cost = float(call_cost)
         if not (math.isfinite(call_cost) and call_cost >= 0):
             raise ValueError(f"call_cost must be a time >= 0 s, got {call_cost}")
@@ -412,7 +421,8 @@ class SimulatedDevice:
                 if hi > lo:
                     edges[lo - self.clock:hi - self.clock] = True
             volts = self._ao_per_sample(edges, slaves)
-            counts, fsr = self.physics.advance(volts, self.clock, self._session_tick)
+            counts, fsr = self.physics.advance(self.drive_sign * volts, self.clock, self._session_tick)
+            counts = self.encoder_sign * np.asarray(counts)
             times = (self.clock + np.arange(n)) / self.sample_rate
             changed = np.flatnonzero(np.diff(np.r_[self._ao, volts]) != 0)
             self.ao_history.extend(zip(times[changed].tolist(), volts[changed].tolist()))
@@ -452,7 +462,7 @@ class SimulatedDevice:
         self._session_tick = task.first_tick if quiet else None
 
     def _counts_now(self) -> int:
-        return self.physics.counts_now()
+        return self.encoder_sign * self.physics.counts_now()
 
 
 class _Devices:

@@ -53,6 +53,30 @@ PUSH_BAND = (4.90, 4.95)
 
 ENCODER_PLACEMENTS = ("motor", "output")
 
+POLARITY = ("+1 V on AO0 turns the link clockwise, seen from the front, and the angle reads positive; "
+            "a counter-clockwise push (the force sensor's side) reads negative")
+"""The package's target polarity, the one the twin has and the live rig must be wired to (thesis's
+encoder convention, notebook 04's "counter-clockwise is negative"): a positive command drives the
+angle positive, so the package's PD is negative feedback. On the rig, fix the drive's polarity in
+the wiring and the encoder's with ``DaqConfig(encoder_sign=...)``;
+:func:`gprpend.plants.daq.first_move_check` tells which."""
+
+# -- the live rig's configuration: the bounds that no DaqConfig may exceed --------------------------
+ENCODER_CPR_RANGE = (100, 10_000)
+"""Encoder pulses per revolution a DaqConfig accepts (package's bound; the thesis's encoder has
+1024). Outside it the number is almost surely a typo (counts instead of pulses, a digit too many),
+and a wrong count scales every angle, and so every soft limit and the speed trip."""
+
+GEAR_RATIO_RANGE = (1.0, 200.0)
+"""Motor revolutions per output revolution a DaqConfig accepts (package's bound; the package's
+estimate is 30). A gearhead reduces, so at least 1; at 200 the thesis's 124 rpm output would need
+24,800 rpm at the motor. Like the encoder's count, a wrong ratio scales every limit."""
+
+SAMPLE_RATE_RANGE = (250.0, 1000.0)
+"""Hz: the sample rates a DaqConfig accepts (package's bound; the thesis's rig runs at 500 Hz).
+Below 250 Hz the longest speed window (25 samples) spans 100 ms and the trips react late; above
+1000 Hz a closed-loop command update at a few ms per USB call covers ever more samples."""
+
 # -- the live rig's protections: the bounds that no SafetyLimits may exceed -------------------------
 MAX_TRAVEL = 8.0 * math.pi
 """rad: the widest soft limits the live rig accepts, +-4 output revolutions from its reference

@@ -4,7 +4,8 @@ Run: ``.venv/bin/python benchmarks/bench_rig.py storm --runs 200`` (a long storm
 process on a real-time device gets 1-10 signals 1-50 ms apart, SIGINT mostly, SIGTERM and SIGHUP
 too, from a random moment of its 2.5 s run), ``... latency`` (device time from the sample that
 crosses a soft limit to AO0 at 0 V, over every phase of the read loop, at 1-5 ms per driver call)
-and ``... speed`` (device seconds per wall second with ``speed=math.inf``). The tests run a
+``... speed`` (device seconds per wall second with ``speed=math.inf``) and ``... coast`` (how far the
+link turns after a trip, at 0 V, on the twin's physics). The tests run a
 representative sample of each (tests/test_rig_safety.py).
 """
 
@@ -24,6 +25,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
 import rig_storms  # noqa: E402  (tests/rig_storms.py: the child process and the checks)
+from fake_nidaqmx import sign_checked  # noqa: E402  (closed loop without playing the first-move check)
 
 from gprpend.plants.daq import LiveRig, RigTripped, SafetyLimits  # noqa: E402
 from gprpend.plants.simulated_daq import SimulatedDevice  # noqa: E402
@@ -80,8 +82,8 @@ def latencies(costs=(0.001, 0.003, 0.005), phases: int = 24) -> None:
             for i in range(phases):
                 limit = 0.4 + 0.0031 * i
                 device = SimulatedDevice(speed=math.inf, call_cost=cost)
-                rig = LiveRig(limits=SafetyLimits(min_angle=-limit, max_angle=limit, max_speed=12.9),
-                              nidaqmx_module=device)
+                rig = sign_checked(LiveRig(limits=SafetyLimits(min_angle=-limit, max_angle=limit, max_speed=12.9),
+                                           nidaqmx_module=device))
                 try:
                     if mode == "playback":
                         rig.run(np.full(1500, 0.6))
@@ -101,8 +103,8 @@ def speed() -> None:
     for cost in (0.003, 0.0):
         for mode in ("playback", "closed loop"):
             device = SimulatedDevice(speed=math.inf, call_cost=cost)
-            rig = LiveRig(limits=SafetyLimits(min_angle=-8 * math.pi, max_angle=8 * math.pi, max_speed=12.9),
-                          nidaqmx_module=device)
+            rig = sign_checked(LiveRig(limits=SafetyLimits(min_angle=-8 * math.pi, max_angle=8 * math.pi,
+                                                           max_speed=12.9), nidaqmx_module=device))
             start, began = time.perf_counter(), device.now
             if mode == "playback":
                 rig.run(0.45 * np.sin(2 * math.pi * 0.5 * t))
@@ -114,6 +116,52 @@ def speed() -> None:
                   f"{(device.now - began) / wall:5.1f}x real time")
 
 
+def _coast_after(rig, device, run) -> tuple[float, float, str]:
+    """(speed at the trip, rad/s; rad the link turned from the trip's sample to rest; the trip)."""
+    try:
+        run()
+    except RigTripped as trip:
+        rec, k = trip.recording, trip.recording.metadata["trip_sample"]
+        device.settle(3.0)  # AO0 at 0 V: let the link come to rest
+        speed = (rec.angle[k] - rec.angle[k - 5]) * rig.sample_rate / 5
+        return speed, device.angle - float(rec.angle[k]), trip.reason.split(":")[0]
+    raise AssertionError("the run did not trip")
+
+
+def coasts() -> None:
+    """How far the link turns after a trip, on the simulated device (the twin's physics): 0 V does
+    not brake, so the soft limits must leave this much room inside the cable's free range."""
+    from gprpend import feedback, teach
+    from gprpend.motion import Motion
+
+    print("coast after a trip, simulated device (the twin's physics, drive in current mode), link from rest")
+    print("  position-limit trips (limit 1 rad, speed trip off at 12.9 rad/s), constant volts open loop:")
+    for volts in (0.6, 0.8, 1.0, 1.5, 2.0, 3.0):
+        device = SimulatedDevice(speed=math.inf)
+        rig = LiveRig(limits=SafetyLimits(min_angle=-1.0, max_angle=1.0, max_speed=12.9), nidaqmx_module=device)
+        speed, coast, why = _coast_after(rig, device, lambda: rig.run(np.full(3000, volts)))
+        rig.close()
+        print(f"    {volts:3.1f} V: {why} at {speed:5.2f} rad/s, then coasted {coast:5.2f} rad")
+    print("  the default speed trip (8 rad/s), soft limits +-4 turns:")
+    for volts in (1.0, 2.0, 5.0):
+        device = SimulatedDevice(speed=math.inf)
+        rig = LiveRig(limits=SafetyLimits(min_angle=-8 * math.pi, max_angle=8 * math.pi), nidaqmx_module=device)
+        speed, coast, why = _coast_after(rig, device, lambda: rig.run(np.full(3000, volts)))
+        rig.close()
+        print(f"    {volts:3.1f} V: {why} at {speed:5.2f} rad/s, then coasted {coast:5.2f} rad")
+    print("  a reversed drive, the package's PD (10 rad/s, clamp 5 V) holding 0.2 rad, default limits, no gate:")
+    device = SimulatedDevice(speed=math.inf, drive_sign=-1)
+    rig = sign_checked(LiveRig(nidaqmx_module=device))  # what the gate prevents: a reversed loop sign
+    n = 2000
+    t = np.arange(n) / rig.sample_rate
+    hold = Motion(t, np.full(n, 0.2), np.zeros(n), np.zeros(n))  # hold 0.2 rad, from rest at 0
+    pd = feedback.PDController.from_gains(teach.feedback_gains(device.physics.twin, bandwidth=10.0),
+                                          rig.sample_rate, desired=hold, limit=5.0)
+    speed, coast, why = _coast_after(rig, device, lambda: rig.run(controller=pd, n_samples=n))
+    rig.close()
+    print(f"    {why} at {speed:5.2f} rad/s, then coasted {coast:5.2f} rad")
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="what", required=True)
@@ -122,11 +170,14 @@ def main(argv=None) -> None:
     s.add_argument("--seed", type=int, default=0)
     sub.add_parser("latency", help="stop latency in device time")
     sub.add_parser("speed", help="device seconds per wall second")
+    sub.add_parser("coast", help="how far the link coasts after a trip")
     args = parser.parse_args(argv)
     if args.what == "storm":
         storms(args.runs, args.seed)
     elif args.what == "latency":
         latencies()
+    elif args.what == "coast":
+        coasts()
     else:
         speed()
 

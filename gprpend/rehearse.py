@@ -3,7 +3,7 @@
 ``gprpend rehearse`` (or :func:`rehearse`) opens the live rig on a
 :class:`~gprpend.plants.simulated_daq.SimulatedDevice` (the twin's physics behind the live code
 path, 3 ms per driver call like USB) and walks through a session: open, the first-move check, a
-short playback, a closed-loop run, a trip at the absolute soft limit, a Ctrl-C in the middle of a
+short playback, a closed-loop run (refused before the first-move check, allowed after it), a trip at the absolute soft limit, a Ctrl-C in the middle of a
 run, close; after each step it says what AO0 read. A study: it only calls the core.
 """
 
@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import math
 import signal
+import textwrap
 import time
 
 import numpy as np
 
 from gprpend import calibration, feedback, teach
 from gprpend.motion import Motion
-from gprpend.plants.daq import LiveRig, RigTripped, SafetyLimits, first_move_check
+from gprpend.plants.daq import LiveRig, LoopSignUnchecked, RigTripped, SafetyLimits, first_move_check
 from gprpend.plants.simulated_daq import SimulatedDevice
 from gprpend.plants.twin import RigTwin
 
@@ -26,7 +27,7 @@ LIMIT = 1.5
 
 
 def rehearse(speed: float = math.inf, seed: int = 0, call_cost: float = 0.003) -> str:
-    """Run the rehearsal; return its report, one line per step (about 15 lines).
+    """Run the rehearsal; return its report, one line per step (about 20 lines).
 
     ``speed``: the simulated device's real-time multiple (``math.inf``: as fast as the PC can, a
     second or two; 1: in real time, about 20 s); ``seed`` seeds the twin; ``call_cost``: device
@@ -42,10 +43,14 @@ def rehearse(speed: float = math.inf, seed: int = 0, call_cost: float = 0.003) -
 
     rig = LiveRig(limits=SafetyLimits(min_angle=-LIMIT, max_angle=LIMIT), nidaqmx_module=device)
     said("open", f"angle {rig.angle:+.3f} rad (reference: {rig.reference}), soft limits +-{LIMIT} rad from here")
-    check = first_move_check(rig, volts=0.5)
-    deg = 360.0 / rig.config.counts_per_output_rev
-    said("first move", f"{'OK' if check.moved else 'NO MOTION'}: +0.5 V turned the link "
-                       f"{check.counts_positive * deg:+.0f} deg, -0.5 V {check.counts_negative * deg:+.0f} deg")
+    try:
+        rig.run(controller=lambda k, t, angle: 0.0, n_samples=10)
+        said("gate", "closed loop ran before the loop sign was checked (it should not have)")
+    except LoopSignUnchecked:
+        said("gate", "closed loop before first_move_check: refused (LoopSignUnchecked), nothing moved")
+    check = first_move_check(rig)
+    said("first move", "print(first_move_check(rig).message), as notebooks 04 and 05 do:")
+    lines.extend(textwrap.wrap(check.message, width=104, initial_indent=" " * 14, subsequent_indent=" " * 14))
     volts = calibration.excitation(seed=seed, n_periods=2, duration=(1.0, 1.0), rest=0.5)
     rec = rig.run(volts)
     said("playback", f"{len(rec) / rig.sample_rate:.1f} s of excitation (peak {np.max(np.abs(rec.command)):.2f} V): "

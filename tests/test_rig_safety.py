@@ -464,3 +464,18 @@ def test_the_count_loses_nothing_at_rest_and_little_while_moving_across_runs():
     lost = abs(device.angle - rig.angle)
     assert min(speeds) > 0.3
     assert 0 < lost < sum(2 * v * 0.010 for v in speeds)  # out of one run and into the next: under 10 ms each
+
+
+def test_require_start_refuses_a_link_a_turn_away_and_passes_one_at_the_start():
+    device = SimulatedDevice(speed=math.inf)
+    rig = LiveRig(nidaqmx_module=device)
+    assert daq.require_start(rig).endswith("OK to start.")
+    device.physics.twin.reset(2 * math.pi + 0.01)  # it coasted a full turn; the encoder counted it
+    with pytest.raises(daq.RigNotAtStart, match=r"\+360\.6 deg from the run's start \(about \+1 turn"):
+        daq.require_start(rig)
+    assert device.ao_volts == 0.0 and only_the_idle_counter_is_open(device)
+    device.physics.twin.reset(math.radians(4.0))  # turned back by hand, to within 5 deg
+    assert "+4.0 deg from the run's start" in daq.require_start(rig)
+    with pytest.raises(daq.RigNotAtStart, match="more than the 2 deg allowed"):
+        daq.require_start(rig, tolerance=math.radians(2.0))
+    rig.close()

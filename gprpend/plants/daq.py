@@ -3,11 +3,13 @@
 Same face as the digital twin (:class:`gprpend.plants.twin.RigTwin`), so a notebook flips one
 switch::
 
-    from gprpend.plants.daq import LiveRig, hardware_status
+    from gprpend.plants.daq import LiveRig, first_move_check, hardware_status, live_allowed
     ok, reason = hardware_status()          # never raises; says what to install or connect
+    ok, reason = live_allowed()             # the notebooks' chooser: also needs GPRPEND_ALLOW_LIVE=1
     with LiveRig() as rig:                  # RigUnavailable (a RuntimeError) with that reason if not ok
         rec = rig.run(volts)                # buffered, hardware-timed playback at 500 Hz
-        rec = rig.run(controller=c, n_samples=n)   # closed loop
+        print(first_move_check(rig).message)       # +V must read positive, or closed loop is refused
+        rec = rig.run(controller=c, n_samples=n)   # closed loop (LoopSignUnchecked before a pass)
         rec = rig.record(n)                 # teaching session: 0 V out, encoder + FSR recorded
 
 Needs the optional extra ``pip install gprpend[daq]`` (the ``nidaqmx`` package) *and* NI's
@@ -26,6 +28,13 @@ sits on the motor shaft (the thesis's rig, and the default) one output-shaft rev
 is ``encoder_sign * ticks * 2 pi / counts_per_output_rev`` rad, the same conversion as the twin;
 ``encoder_sign`` (default +1, the raw encoder direction the thesis used: a counterclockwise push
 reads negative) flips it if your encoder is wired the other way.
+
+**Polarity and the loop-sign gate.** The package's target (``spec.POLARITY``, the twin's): +1 V
+turns the link clockwise seen from the front, and the angle reads positive. The drive's direction
+is fixed in the wiring, the encoder's with ``encoder_sign``. With either reversed, any feedback
+(the package's PD) is positive feedback: it runs at the clamp to the speed trip, then coasts. So a
+closed-loop run on a LiveRig raises :class:`LoopSignUnchecked` until :func:`first_move_check` has
+passed on that rig since it was opened, which needs +V to move the angle positive and -V negative.
 
 **One angle reference, counted all the time.** The angle is 0 where the link was when the rig was
 opened, or where :meth:`LiveRig.home` declared it; nothing else moves that reference, so the soft
@@ -125,6 +134,10 @@ class RigUnavailable(RuntimeError):
 class LoopSignUnchecked(RuntimeError):
     """A closed-loop run was refused: :func:`first_move_check` has not passed on this rig since it
     was opened (with a reversed loop sign the package's PD is positive feedback and runs away)."""
+
+
+class RigNotAtStart(RuntimeError):
+    """The link is too far from where a run must start (:func:`require_start`); nothing moved."""
 
 
 class RigTripped(RuntimeError):
@@ -544,6 +557,11 @@ class LiveRig:
     ``nidaqmx_module`` replaces the real nidaqmx: a
     :class:`~gprpend.plants.simulated_daq.SimulatedDevice` to rehearse, a fake to test.
     See the module docstring for the angle reference, signals, and what software cannot cover.
+
+    Opening a LiveRig from Python is an instructor's deliberate call and works whatever the
+    environment says; the notebooks' plant chooser offers the live rig only when
+    :func:`live_allowed` says yes (``GPRPEND_ALLOW_LIVE=1`` and the hardware found). Closed-loop
+    runs need a passed :func:`first_move_check` first (:class:`LoopSignUnchecked` otherwise).
     """
 
     command_unit = "V"
@@ -1261,3 +1279,30 @@ def first_move_check(rig: LiveRig, volts: float = 0.5, ramp: float = 0.25, hold:
     rig._sign_checked = passed
     rig._sign_failure = None if passed else message.split(":")[0]
     return FirstMoveResult(up, down, moved, message, rec, passed)
+
+
+def require_start(rig: LiveRig, angle: float = 0.0, tolerance: float = math.radians(5.0)) -> str:
+    """Check, before a run whose reference is absolute (a PD along a motion that starts at
+    ``angle`` rad), that the link is within ``tolerance`` rad of ``angle``; return a line saying
+    where it is, or raise :class:`RigNotAtStart` saying how far off it is and what to do.
+
+    The live rig starts every run where the link is. A PD whose desired motion starts elsewhere
+    sees that whole offset as error from the first sample: one turn off (a coast after a trip)
+    is 6.3 rad of error, the clamp at once. Nothing is played; AO0 stays at 0 V.
+    """
+    if not isinstance(rig, LiveRig):
+        raise TypeError(f"rig must be a LiveRig, got {type(rig).__name__}")
+    angle, tolerance = finite("angle", angle), positive("tolerance", tolerance)
+    now = rig.angle
+    off = now - angle
+    where = f"the link is at {math.degrees(now):+.1f} deg, {math.degrees(off):+.1f} deg from the run's start"
+    if abs(off) > tolerance:
+        turns = off / (2 * math.pi)
+        hint = (f" (about {turns:+.0f} turn{'s' if abs(round(turns)) != 1 else ''}: it coasted or was turned "
+                f"round)" if abs(turns) >= 0.75 else "")
+        raise RigNotAtStart(f"not started: {where}{hint}, more than the {math.degrees(tolerance):.0f} deg allowed. "
+                            f"Disable the drive, turn the link back by hand (the encoder counts it) until "
+                            f"rig.angle reads {angle:+.3f} rad, re-enable, and run again. Only if it hangs at "
+                            f"rest where you mean the start to be, call rig.home({angle:g}) (the soft limits "
+                            f"move with it).")
+    return f"{where}: OK to start."

@@ -279,3 +279,22 @@ def test_the_hand_pushes_during_an_acquisition_with_ao0_at_zero(tmp_path):
         state = json.loads(journal.read_text())
         assert state["ao0"] == 0.0 and [t["name"][:12] for t in state["open_tasks"]] == ["gprpend_idle"]
     assert json.loads(journal.read_text())["open_tasks"] == []
+
+
+@pytest.mark.parametrize("drive_sign, encoder_sign", [(1, 1), (-1, 1), (1, -1), (-1, -1)])
+def test_a_drive_or_encoder_wired_the_other_way_round_turns_or_reads_the_link_the_other_way(drive_sign,
+                                                                                            encoder_sign):
+    dev = device(drive_sign=drive_sign, encoder_sign=encoder_sign)
+    ctr = counter(dev)
+    ao = ao_task(dev)
+    ao.write(0.8, auto_start=True)  # on demand: held until the next write
+    dev.settle(0.3)
+    ao.write(0.0)
+    turned = dev.settle(3.0)  # at rest: the twin's true angle, + is clockwise (spec.POLARITY)
+    assert np.sign(turned) == drive_sign and abs(turned) > 0.1
+    read = ctr.read() / dev.physics.twin.params.counts_per_rad
+    assert read == pytest.approx(encoder_sign * turned, abs=1e-3)
+    with pytest.raises(ValueError, match="drive_sign"):
+        device(drive_sign=0)
+    with pytest.raises(ValueError, match="encoder_sign"):
+        device(encoder_sign=True)

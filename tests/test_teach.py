@@ -580,6 +580,7 @@ def test_notebook04_live_rig_path_on_a_fake_daq(monkeypatch):
         outcomes = panel.infer()
         assert panel.infer.last_error is None and len(outcomes) == 2
         assert len([w for w in outcomes[0].windows if w.length > 50]) == 2
+        assert daq.first_move_check(plant).passed  # as notebook 04 does before its PD playback
         panel.play()
         assert panel.play.last_error is None
         limits = plant.limits

@@ -18,7 +18,9 @@ clock is the master; counter and AO tasks clocked by ``/Dev1/ai/SampleClock`` la
 its edges, AO updating after the inputs latch, as in :mod:`gprpend.plants.base`'s convention.
 ``hand`` (a :class:`~gprpend.plants.twin.Hand`) pushes the link during every acquisition whose AO
 holds 0 V throughout (a teaching session, :meth:`gprpend.plants.daq.LiveRig.record`), timed from
-its first sample.
+its first sample. ``drive_sign=-1`` or ``encoder_sign=-1`` wires the drive or the encoder the other
+way round (the package's polarity is ``spec.POLARITY``), to rehearse what
+:func:`gprpend.plants.daq.first_move_check` says about it.
 
 **Time.** Every driver call (creating a task or channel, timing, start, stop, close, read, write, an
 attribute) costs ``call_cost`` s of device time (default 3 ms, like USB) and takes effect at the

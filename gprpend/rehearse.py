@@ -2,8 +2,9 @@
 
 ``gprpend rehearse`` (or :func:`rehearse`) opens the live rig on a
 :class:`~gprpend.plants.simulated_daq.SimulatedDevice` (the twin's physics behind the live code
-path, 3 ms per driver call like USB) and walks through a session: open, the first-move check, a
-short playback, a closed-loop run (refused before the first-move check, allowed after it), a trip at the absolute soft limit, a Ctrl-C in the middle of a
+path, 3 ms per driver call like USB) and walks through a session: open, a closed-loop run refused
+before the first-move check, the check (its message printed, as notebooks 04 and 05 print it), a
+short playback, a closed-loop run, a trip at the absolute soft limit, a Ctrl-C in the middle of a
 run, close; after each step it says what AO0 read. A study: it only calls the core.
 """
 

@@ -1220,14 +1220,15 @@ def first_move_check(rig: LiveRig, volts: float = 0.5, ramp: float = 0.25, hold:
     ``rest`` s, then the same with ``-volts``, 2.9 s with the defaults) is played open loop with
     the rig's safety limits armed. On the twin's numbers the defaults turn the link about +30 deg
     and then -47 deg at 2.4 rad/s at most (1 V for 0.5 s would run it to the speed trip); a rig
-    whose friction holds it at 0.5 V says "no motion" and asks for more volts. A pulse "moved" the link if its counts changed by at least ``min_counts``
-    (4 = one encoder pulse with X4 decoding). A pass lets the rig run closed loop
-    (:attr:`LiveRig.first_move_passed`); any other outcome refuses closed loop until a check
-    passes. The message says what to fix: on a reversed sign, the drive's polarity (in the
-    wiring: the link visibly turns counter-clockwise at +V) or the encoder's
-    (``DaqConfig(encoder_sign=...)``: the link turns clockwise at +V but reads negative). The
-    software cannot see which way the link turns, only what the encoder reads: watch the link
-    during the + pulse (both reversed at once reads right and passes, but pushes then read positive).
+    whose friction holds it at 0.5 V says "no motion" and asks for more volts. A pulse "moved" the
+    link if its counts changed by at least ``min_counts`` (4 = one encoder pulse with X4 decoding).
+    A pass lets the rig run closed loop (:attr:`LiveRig.first_move_passed`); any other outcome
+    refuses closed loop until a check passes. The message says what to fix: on a reversed sign,
+    the drive's polarity (in the wiring: the link visibly turns counter-clockwise at +V) or the
+    encoder's (``DaqConfig(encoder_sign=...)``: the link turns clockwise at +V but reads
+    negative). The software cannot see which way the link turns, only what the encoder reads:
+    watch the link during the + pulse (both reversed at once reads right and passes, but pushes
+    then read positive).
     """
     if not isinstance(rig, LiveRig):
         raise TypeError(f"rig must be a LiveRig, got {type(rig).__name__}")
@@ -1263,9 +1264,9 @@ def first_move_check(rig: LiveRig, volts: float = 0.5, ramp: float = 0.25, hold:
         message = (f"REVERSED: {seen}: +V reads negative, so feedback would push the link away from its target; "
                    f"closed loop stays refused. Run the check again and watch the link at +{volts:g} V. If it "
                    f"turns clockwise (seen from the front), the encoder reads backwards: close the rig and open it "
-                   f"with DaqConfig(encoder_sign={-sign}) (a notebook's PlantChooser(rig_config=...)). If it turns counter-clockwise, the drive's polarity is "
-                   f"reversed: fix it in the wiring (the drive's command input + and -), keep "
-                   f"encoder_sign={sign}. {fsr}.")
+                   f"with DaqConfig(encoder_sign={-sign}) (in a notebook: plant_chooser(rig_config=...)). If it "
+                   f"turns counter-clockwise, the drive's polarity is reversed: fix it in the wiring (the drive's "
+                   f"command input + and -), keep encoder_sign={sign}. {fsr}.")
     elif moved:
         message = (f"moved, but the same way for both signs: {seen}. Check that AO0 drives the command input "
                    f"(not an enable or a speed-limit input) and that the link is not resting on a stop. {fsr}.")

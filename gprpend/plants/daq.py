@@ -3,11 +3,13 @@
 Same face as the digital twin (:class:`gprpend.plants.twin.RigTwin`), so a notebook flips one
 switch::
 
-    from gprpend.plants.daq import LiveRig, hardware_status
+    from gprpend.plants.daq import LiveRig, first_move_check, hardware_status, live_allowed
     ok, reason = hardware_status()          # never raises; says what to install or connect
+    ok, reason = live_allowed()             # the notebooks' chooser: also needs GPRPEND_ALLOW_LIVE=1
     with LiveRig() as rig:                  # RigUnavailable (a RuntimeError) with that reason if not ok
         rec = rig.run(volts)                # buffered, hardware-timed playback at 500 Hz
-        rec = rig.run(controller=c, n_samples=n)   # closed loop
+        print(first_move_check(rig).message)       # +V must read positive, or closed loop is refused
+        rec = rig.run(controller=c, n_samples=n)   # closed loop (LoopSignUnchecked before a pass)
         rec = rig.record(n)                 # teaching session: 0 V out, encoder + FSR recorded
 
 Needs the optional extra ``pip install gprpend[daq]`` (the ``nidaqmx`` package) *and* NI's
@@ -26,6 +28,13 @@ sits on the motor shaft (the thesis's rig, and the default) one output-shaft rev
 is ``encoder_sign * ticks * 2 pi / counts_per_output_rev`` rad, the same conversion as the twin;
 ``encoder_sign`` (default +1, the raw encoder direction the thesis used: a counterclockwise push
 reads negative) flips it if your encoder is wired the other way.
+
+**Polarity and the loop-sign gate.** The package's target (``spec.POLARITY``, the twin's): +1 V
+turns the link clockwise seen from the front, and the angle reads positive. The drive's direction
+is fixed in the wiring, the encoder's with ``encoder_sign``. With either reversed, any feedback
+(the package's PD) is positive feedback: it runs at the clamp to the speed trip, then coasts. So a
+closed-loop run on a LiveRig raises :class:`LoopSignUnchecked` until :func:`first_move_check` has
+passed on that rig since it was opened, which needs +V to move the angle positive and -V negative.
 
 **One angle reference, counted all the time.** The angle is 0 where the link was when the rig was
 opened, or where :meth:`LiveRig.home` declared it; nothing else moves that reference, so the soft
@@ -92,6 +101,7 @@ import itertools
 import logging
 import math
 import numbers
+import os
 import threading
 from dataclasses import dataclass
 
@@ -121,6 +131,15 @@ class RigUnavailable(RuntimeError):
     """The live rig cannot be opened: nidaqmx, the NI-DAQmx driver or the device is missing."""
 
 
+class LoopSignUnchecked(RuntimeError):
+    """A closed-loop run was refused: :func:`first_move_check` has not passed on this rig since it
+    was opened (with a reversed loop sign the package's PD is positive feedback and runs away)."""
+
+
+class RigNotAtStart(RuntimeError):
+    """The link is too far from where a run must start (:func:`require_start`); nothing moved."""
+
+
 class RigTripped(RuntimeError):
     """A safety trip (or a signal, or :meth:`LiveRig.stop`) stopped a run, or refused to start it;
     AO0 was set to 0 V. ``reason`` says why; ``recording`` holds the samples read up to the trip
@@ -148,6 +167,12 @@ class DaqConfig:
     - ``fsr_channel``, ``fsr_range``, ``fsr_terminal``: the AI channel of the force-sensing
       resistor, its range, V, and its terminal configuration (``"RSE"``, ``"NRSE"`` or ``"DIFF"``);
     - ``sample_rate``: Hz (500 on the thesis's rig).
+
+    Each number has a bound (:mod:`gprpend.plants.spec`), and a value outside it raises ValueError
+    naming the field: ``pulses_per_rev`` 100..10,000, ``gear_ratio`` 1..200, ``sample_rate``
+    250..1000 Hz, ``command_range`` and ``fsr_range`` inside +-10 V. A wrong encoder count or gear
+    ratio scales every angle, and so every soft limit: the bounds catch typos, not a ratio that is
+    off by a factor of two, which :func:`first_move_check`'s degrees (compare with the link) show.
     """
 
     device: str = "Dev1"
@@ -174,15 +199,25 @@ class DaqConfig:
         lo, hi = self.command_range
         if lo < -ABSOLUTE_MAX_VOLTS or hi > ABSOLUTE_MAX_VOLTS:
             raise ValueError(f"command_range must lie inside [-10, 10] V (the drive's input), got {self.command_range}")
+        lo, hi = self.fsr_range
+        if lo < spec.AI_RANGE[0] or hi > spec.AI_RANGE[1]:
+            raise ValueError(f"fsr_range must lie inside {list(spec.AI_RANGE)} V (the board's widest AI range), "
+                             f"got {self.fsr_range}")
         _positive_int("pulses_per_rev", self.pulses_per_rev)
+        _within("pulses_per_rev", self.pulses_per_rev, spec.ENCODER_CPR_RANGE,
+                "encoder pulses per revolution (1024 on the thesis's rig; pulses, not X4 counts)")
         if self.encoder_on not in spec.ENCODER_PLACEMENTS:
             raise ValueError(f"encoder_on must be 'motor' or 'output', got {self.encoder_on!r}")
-        object.__setattr__(self, "gear_ratio", positive("gear_ratio", self.gear_ratio))
+        gear = _within("gear_ratio", positive("gear_ratio", self.gear_ratio), spec.GEAR_RATIO_RANGE,
+                       "motor revolutions per output revolution (a reduction)")
+        object.__setattr__(self, "gear_ratio", gear)
         if self.encoder_sign not in (1, -1) or isinstance(self.encoder_sign, bool):
             raise ValueError(f"encoder_sign must be +1 or -1, got {self.encoder_sign!r}")
         if self.fsr_terminal not in _TERMINALS:
             raise ValueError(f"fsr_terminal must be one of {_TERMINALS}, got {self.fsr_terminal!r}")
-        object.__setattr__(self, "sample_rate", positive("sample_rate", self.sample_rate))
+        rate = _within("sample_rate", positive("sample_rate", self.sample_rate), spec.SAMPLE_RATE_RANGE,
+                       "Hz (500 on the thesis's rig)")
+        object.__setattr__(self, "sample_rate", rate)
 
     @property
     def counts_per_rad(self) -> float:
@@ -234,6 +269,16 @@ class SafetyLimits:
       500 Hz): a longer window reacts too late;
     - ``max_lag``: closed loop only, s: trip when one command update has to cover more than this
       many seconds of samples (the loop's angles are that old); at most ``spec.MAX_LAG`` = 0.1 s.
+
+    **A trip does not brake.** It sets AO0 to 0 V; with the drive in current (torque) mode that is
+    zero torque, and the link coasts until friction and gravity stop it. On the simulated device
+    (the twin's physics, whose friction is a guess), from a position-limit trip at 1 rad: 0.5 rad
+    of coast from 3.8 rad/s, 1.4 rad from 6.5 rad/s, 2.6 rad from 8.7 rad/s; from the default
+    8 rad/s speed trip 2.3-3.8 rad; a PD with a reversed loop sign runs to the speed trip in 0.3 s
+    and coasts 2.4 rad (``python benchmarks/bench_rig.py coast``). So the defaults (+-2 pi rad,
+    8 rad/s) are not "safe": a trip at 2 pi rad can end 2-4 rad further on. Set ``min_angle`` and
+    ``max_angle`` to the cable's free range measured on your rig MINUS that coast room, and lower
+    ``max_speed`` (the coast shrinks fast with the speed) rather than widening the angles.
     """
 
     max_volts: float = 5.0
@@ -271,6 +316,15 @@ def _bounded(name: str, value, bound: float, why: str) -> float:
     value = positive(name, value)
     if value > bound:
         raise ValueError(f"{name} must be at most {bound:.4g} {why}; got {value}")
+    return value
+
+
+def _within(name: str, value, bounds: tuple, what: str):
+    """``value`` if ``bounds[0] <= value <= bounds[1]``, else ValueError naming ``name`` and the bounds."""
+    lo, hi = bounds
+    if not lo <= value <= hi:
+        raise ValueError(f"{name} must be from {lo:g} to {hi:g}, {what}; got {value!r}. A wrong value scales "
+                         f"every angle, and with them the soft limits and the speed trip")
     return value
 
 
@@ -384,6 +438,26 @@ def hardware_status(config: DaqConfig | None = None, *, nidaqmx_module=None) -> 
         return False, f"could not check the rig: {type(exc).__name__}: {exc}"
 
 
+ALLOW_LIVE_ENV = "GPRPEND_ALLOW_LIVE"
+"""Environment variable: ``1`` lets the notebooks' plant chooser offer the live rig (instructors
+start JupyterLab with it at the rig; a students' release never sets it)."""
+
+
+def live_allowed(config: DaqConfig | None = None, *, nidaqmx_module=None) -> tuple[bool, str]:
+    """Whether the notebooks' plant chooser may offer the live rig: ``(True, description)`` only
+    when ``GPRPEND_ALLOW_LIVE=1`` is set AND :func:`hardware_status` finds the rig; otherwise
+    ``(False, why)``. Never raises; checks the variable first, so without it nidaqmx is not even
+    imported. (``LiveRig(...)`` itself does not look at the variable: an instructor's deliberate
+    call from Python works without it.)
+    """
+    value = os.environ.get(ALLOW_LIVE_ENV, "").strip()
+    if value != "1":
+        shown = f" (it is {value!r})" if value else ""
+        return False, (f"the live rig is for instructors at the rig: start JupyterLab with {ALLOW_LIVE_ENV}=1 "
+                       f"to offer it{shown}")
+    return hardware_status(config, nidaqmx_module=nidaqmx_module)
+
+
 def _version_text(version) -> str:
     parts = [getattr(version, f, None) for f in ("major_version", "minor_version", "update_version")]
     return ".".join(str(p) for p in parts) if None not in parts else str(version)
@@ -483,6 +557,11 @@ class LiveRig:
     ``nidaqmx_module`` replaces the real nidaqmx: a
     :class:`~gprpend.plants.simulated_daq.SimulatedDevice` to rehearse, a fake to test.
     See the module docstring for the angle reference, signals, and what software cannot cover.
+
+    Opening a LiveRig from Python is an instructor's deliberate call and works whatever the
+    environment says; the notebooks' plant chooser offers the live rig only when
+    :func:`live_allowed` says yes (``GPRPEND_ALLOW_LIVE=1`` and the hardware found). Closed-loop
+    runs need a passed :func:`first_move_check` first (:class:`LoopSignUnchecked` otherwise).
     """
 
     command_unit = "V"
@@ -519,6 +598,8 @@ class LiveRig:
         self._run_thread = None
         self._stop_requested = self._close_requested = False
         self._closed = False
+        self._sign_checked = False    # first_move_check passed on this rig (closed loop needs it)
+        self._sign_failure = None     # the last failed check's message, for the refusal
         try:
             with _guard():
                 try:
@@ -611,11 +692,31 @@ class LiveRig:
         """Ask a run in another thread to stop (AO0 to 0 V within one driver read). Safe from any thread."""
         self._stop_requested = True
 
+    @property
+    def first_move_passed(self) -> bool:
+        """True once :func:`first_move_check` has passed on this rig (since it was opened; a later
+        failed check makes it False again). Closed-loop runs need it."""
+        return self._sign_checked
+
     def run(self, command=None, *, controller: Controller | None = None,
             n_samples: int | None = None) -> Recording:
-        """Play ``command`` (V, one per sample) or run ``controller`` for ``n_samples`` samples."""
+        """Play ``command`` (V, one per sample) or run ``controller`` for ``n_samples`` samples.
+
+        A closed-loop run raises :class:`LoopSignUnchecked` unless :func:`first_move_check` passed
+        on this rig since it was opened (playback is always allowed: the check itself is one).
+        """
         cmd, n = drive_plan(command, controller, n_samples)
         self._check_open()
+        if cmd is None and not self._sign_checked:
+            last = (f" The last check said {self._sign_failure!r}: print its .message for what to fix."
+                    if self._sign_failure else "")
+            raise LoopSignUnchecked(
+                "closed loop refused: first_move_check has not passed on this rig since it was opened. With the "
+                "link hanging free and at rest, run print(first_move_check(rig).message) (from "
+                "gprpend.plants.daq): it plays a small +V then -V pulse open loop and passes only if +V moves the "
+                "angle positive. "
+                "With a reversed sign, feedback pushes the link away from its target until the speed "
+                "trip." + last)
         if cmd is not None:
             sent = limit_commands(cmd, self.limits)
             return self._operate(lambda guard: self._playback(guard, sent, cmd, "playback", monitor=True))
@@ -1098,23 +1199,36 @@ class LiveRig:
 
 @dataclass(frozen=True, eq=False)
 class FirstMoveResult:
-    """What :func:`first_move_check` saw: encoder counts moved by the + and - pulses, and a verdict."""
+    """What :func:`first_move_check` saw: encoder counts moved by the + and - pulses (in the angle's
+    sign), whether both pulses moved the link, whether the check passed (+V moved the angle
+    positive and -V negative), the message to print, and the recording of the check."""
 
     counts_positive: int
     counts_negative: int
     moved: bool
     message: str
     recording: Recording
+    passed: bool = False
 
 
-def first_move_check(rig: LiveRig, volts: float = 1.0, ramp: float = 0.25, hold: float = 0.5,
+def first_move_check(rig: LiveRig, volts: float = 0.5, ramp: float = 0.25, hold: float = 0.2,
                      rest: float = 0.5, min_counts: int = 4) -> FirstMoveResult:
-    """Send a small, slow +volts then -volts pulse and report how many encoder counts each moved.
+    """Send a small, slow +volts then -volts pulse; pass only if +V moved the angle positive and -V
+    negative, the package's target polarity (``spec.POLARITY``).
 
     The waveform (``rest`` s at 0 V, a ``ramp`` s ramp to ``+volts``, ``hold`` s, a ramp back,
-    ``rest`` s, then the same with ``-volts``) is played with the rig's safety limits armed. A
-    pulse "moved" the link if its counts changed by at least ``min_counts`` (4 = one encoder pulse
-    with X4 decoding). The message says what to check when nothing moved.
+    ``rest`` s, then the same with ``-volts``, 2.9 s with the defaults) is played open loop with
+    the rig's safety limits armed. On the twin's numbers the defaults turn the link about +30 deg
+    and then -47 deg at 2.4 rad/s at most (1 V for 0.5 s would run it to the speed trip); a rig
+    whose friction holds it at 0.5 V says "no motion" and asks for more volts. A pulse "moved" the
+    link if its counts changed by at least ``min_counts`` (4 = one encoder pulse with X4 decoding).
+    A pass lets the rig run closed loop (:attr:`LiveRig.first_move_passed`); any other outcome
+    refuses closed loop until a check passes. The message says what to fix: on a reversed sign,
+    the drive's polarity (in the wiring: the link visibly turns counter-clockwise at +V) or the
+    encoder's (``DaqConfig(encoder_sign=...)``: the link turns clockwise at +V but reads
+    negative). The software cannot see which way the link turns, only what the encoder reads:
+    watch the link during the + pulse (both reversed at once reads right and passes, but pushes
+    then read positive).
     """
     if not isinstance(rig, LiveRig):
         raise TypeError(f"rig must be a LiveRig, got {type(rig).__name__}")
@@ -1128,18 +1242,31 @@ def first_move_check(rig: LiveRig, volts: float = 1.0, ramp: float = 0.25, hold:
     knots_v = np.array([0, 0, 1, 1, 0, 0, -1, -1, 0, 0]) * volts
     n = int(round(knots_t[-1] * rate)) + 1
     command = np.interp(np.arange(n) / rate, knots_t, knots_v)
+    rig._sign_checked = False  # a check in progress (or one that trips) is no pass
     rec = rig.run(command)
     middle = int(round(knots_t[5] * rate))  # end of the rest after the + pulse
     counts = rec.counts
     up = int(counts[middle] - counts[0])
     down = int(counts[-1] - counts[middle])
     moved = abs(up) >= min_counts and abs(down) >= min_counts
+    passed = moved and up > 0 > down
     deg = 360.0 / rig.config.counts_per_output_rev
-    seen = (f"+{volts:g} V moved the encoder {up:+d} counts ({up * deg:+.2f} deg of output shaft), "
-            f"-{volts:g} V moved it {down:+d} counts ({down * deg:+.2f} deg)")
+    sign = rig.config.encoder_sign
+    seen = (f"+{volts:g} V moved the angle {up:+d} counts ({up * deg:+.1f} deg), "
+            f"-{volts:g} V {down:+d} counts ({down * deg:+.1f} deg)")
     fsr = f"FSR read {rec.fsr.min():.2f}..{rec.fsr.max():.2f} V (about 0 V when untouched)"
-    if moved and np.sign(up) != np.sign(down):
-        message = f"OK: {seen}. {fsr}."
+    if passed:
+        message = (f"OK: {seen}: +V reads positive, closed loop allowed. Check by eye that the link turned "
+                   f"clockwise (seen from the front) at +{volts:g} V: if it turned counter-clockwise, the drive "
+                   f"AND the encoder are both reversed; reverse the drive's polarity in the wiring and set "
+                   f"DaqConfig(encoder_sign={-sign}). {fsr}.")
+    elif moved and up < 0 < down:
+        message = (f"REVERSED: {seen}: +V reads negative, so feedback would push the link away from its target; "
+                   f"closed loop stays refused. Run the check again and watch the link at +{volts:g} V. If it "
+                   f"turns clockwise (seen from the front), the encoder reads backwards: close the rig and open it "
+                   f"with DaqConfig(encoder_sign={-sign}) (in a notebook: plant_chooser(rig_config=...)). If it "
+                   f"turns counter-clockwise, the drive's polarity is reversed: fix it in the wiring (the drive's "
+                   f"command input + and -), keep encoder_sign={sign}. {fsr}.")
     elif moved:
         message = (f"moved, but the same way for both signs: {seen}. Check that AO0 drives the command input "
                    f"(not an enable or a speed-limit input) and that the link is not resting on a stop. {fsr}.")
@@ -1150,4 +1277,33 @@ def first_move_check(rig: LiveRig, volts: float = 1.0, ramp: float = 0.25, hold:
                    f"that the encoder's A and B go to {wiring['encoder_a']} and {wiring['encoder_b']} "
                    f"with its 5 V and ground, and if all that is right, try a larger "
                    f"volts: gear friction may hold the link at {volts:g} V. {fsr}.")
-    return FirstMoveResult(up, down, moved, message, rec)
+    rig._sign_checked = passed
+    rig._sign_failure = None if passed else message.split(":")[0]
+    return FirstMoveResult(up, down, moved, message, rec, passed)
+
+
+def require_start(rig: LiveRig, angle: float = 0.0, tolerance: float = math.radians(5.0)) -> str:
+    """Check, before a run whose reference is absolute (a PD along a motion that starts at
+    ``angle`` rad), that the link is within ``tolerance`` rad of ``angle``; return a line saying
+    where it is, or raise :class:`RigNotAtStart` saying how far off it is and what to do.
+
+    The live rig starts every run where the link is. A PD whose desired motion starts elsewhere
+    sees that whole offset as error from the first sample: one turn off (a coast after a trip)
+    is 6.3 rad of error, the clamp at once. Nothing is played; AO0 stays at 0 V.
+    """
+    if not isinstance(rig, LiveRig):
+        raise TypeError(f"rig must be a LiveRig, got {type(rig).__name__}")
+    angle, tolerance = finite("angle", angle), positive("tolerance", tolerance)
+    now = rig.angle
+    off = now - angle
+    where = f"the link is at {math.degrees(now):+.1f} deg, {math.degrees(off):+.1f} deg from the run's start"
+    if abs(off) > tolerance:
+        turns = off / (2 * math.pi)
+        hint = (f" (about {turns:+.0f} turn{'s' if abs(round(turns)) != 1 else ''}: it coasted or was turned "
+                f"round)" if abs(turns) >= 0.75 else "")
+        raise RigNotAtStart(f"not started: {where}{hint}, more than the {math.degrees(tolerance):.0f} deg allowed. "
+                            f"Disable the drive, turn the link back by hand (the encoder counts it) until "
+                            f"rig.angle reads {angle:+.3f} rad, re-enable, and run again. Only if it hangs at "
+                            f"rest where you mean the start to be, call rig.home({angle:g}) (the soft limits "
+                            f"move with it).")
+    return f"{where}: OK to start."

@@ -37,7 +37,7 @@ def test_precision_only_is_said_so():
     (REFERENCE[::-1], "reversed order"),
     (-REFERENCE, "wrong sign"),
     (quintic_coefficients(np.pi, 0.0, 3.0), "reverse move"),
-    (quintic_coefficients(0.0, np.pi, 1.0), "T = 1 s"),
+    (quintic_coefficients(0.0, np.pi, 1.0), "t_f = 1 s"),
     (ex._solve(ex.quintic_exercise(), (5, 4, 3), (20, 12, 6)), "run the wrong way"),
     (ex._solve(ex.quintic_exercise(), (1, 1, 1), (1, 1, 1), least_squares=True), "rows lost their factors"),
     (ex._solve(ex.quintic_exercise(), (1, 1, 1), (6, 12, 20), least_squares=True), "velocity row lost its"),
@@ -59,8 +59,8 @@ def test_bad_coefficients_are_refused_kindly(answer, message):
     assert not verdict and message in verdict.message
 
 
-@pytest.mark.parametrize("answer", [("qdd",), "qdd", ["qdd"], ("q", "qdd"), ("qdd", "q")])
-def test_acceleration_without_velocity_passes(answer):
+@pytest.mark.parametrize("answer", [("qdd",), "qdd", ["qdd"]])
+def test_acceleration_alone_passes(answer):
     verdict = ex.check_feature_choice(answer)
     assert verdict and "m L^2 q''" in verdict.message
 
@@ -69,6 +69,7 @@ def test_acceleration_without_velocity_passes(answer):
     (("q", "qd"), "Velocity is the input"), (("q", "qd", "qdd"), "Velocity is the input"),
     (("qd", "qdd"), "Velocity is the input"), (("qd",), "Velocity is the input"),
     (("q",), "Position alone works only for the mirror"),
+    (("q", "qdd"), "position is one input too many"), (("qdd", "q"), "position is one input too many"),
     (None, "No answer yet"), ((), "empty"), (("x",), "Unknown input"), (3, "tuple of names"),
     (("q", "q"), "once"), (("position",), "Unknown input"),
 ])

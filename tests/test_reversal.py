@@ -233,7 +233,7 @@ def test_result_row_and_hyperparameters_of_rebuild_a_fitted_model(position_only)
 def test_every_setting_is_attributed():
     table = rv.attributions()
     sources = [r["source"] for r in table.records()]
-    assert all(s.startswith(("thesis", "derived", "package's choice")) for s in sources)
+    assert all(s.startswith(("thesis", "derived", "package")) for s in sources)
     text = table.to_text()
     for setting in ("sample rate", "mass, length", "noise", "hyperparameters"):
         assert setting in text

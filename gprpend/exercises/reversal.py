@@ -5,12 +5,21 @@
    pi rad in 3 s at rest at both ends, from its six boundary conditions. The reference is
    :func:`gprpend.motion.quintic_coefficients`; the checker names the usual slips (coefficients in the
    thesis's order, t^5 first; the velocity and acceleration rows without their factors 3, 4, 5 and
-   6, 12, 20; the reverse move; a sign; the move solved for T = 1 s).
-2. ``feature_choice``: the GP inputs for a reverse move that is *not* the mirror image of the training
-   (the notebook's ``slower``, ``shorter`` and ``half`` queries). Graded as a choice of features: the
-   torque law ``T = m L^2 q''`` says the input must carry the acceleration, and velocity must not be one
-   (the reverse moves' velocities are outside the training data). The feedback points at the columns of
-   the comparison the notebook prints next.
+   6, 12, 20; the reverse move; a sign; the move solved for a duration t_f = 1 s).
+2. ``feature_choice``: the GP inputs for the moves that are *not* the mirror image of the training
+   (the notebook's ``slower``, ``shorter`` and ``half`` queries), the inputs it needs and no more.
+   Only acceleration alone, ``("qdd",)``, is right: the torque law ``T = m L^2 q''`` needs the
+   acceleration; velocity takes every reverse query out of the data (the training velocities are
+   >= 0); and position, paired with acceleration, does too: along the training each position came
+   with one acceleration, and the half and shorter moves pair positions with accelerations of the
+   other sign. The feedback names each of these and points at the comparison the notebook prints next.
+
+   Its "why" is a manually graded markdown cell (``feature_choice_why``, 1 point). Rubric: the point
+   for an argument that names both reasons, (i) the torque depends on the acceleration only, and (ii)
+   each extra input takes the queries outside the training data: velocity by its sign, position by
+   pairing with accelerations the training never had at that position (the symmetry figure). A
+   student whose choice was wrong but whose argument is right on (i) and (ii) for their reading still
+   gets the point; "because the check said so" does not.
 """
 
 from __future__ import annotations
@@ -55,7 +64,7 @@ def check_quintic_coefficients(coeffs, exercise: dict | None = None) -> Feedback
         return problem
     reference = quintic_coefficients(ex["q0"], ex["q1"], ex["duration"], ex["v0"], ex["v1"], ex["a0"], ex["a1"])
     verdict = right(coeffs, reference, "q(t) = c3 t^3 + c4 t^4 + c5 t^5: the three conditions at t = 0 give "
-                                       "c0 = c1 = c2 = 0, the three at t = T the 3 x 3 system.")
+                                       "c0 = c1 = c2 = 0, the three at t = t_f the 3 x 3 system.")
     if verdict is not None:
         return verdict
     if close(coeffs[::-1], reference):
@@ -65,40 +74,41 @@ def check_quintic_coefficients(coeffs, exercise: dict | None = None) -> Feedback
     if close(coeffs, _solve(ex, velocity_factors=(5, 4, 3), acceleration_factors=(20, 12, 6))):
         return Feedback(False, "The factors from differentiating run the wrong way: the thesis writes them "
                                "from t^5 down (5 a t^4 + 4 b t^3 + 3 c t^2), but in columns [c3, c4, c5] the "
-                               "rows are [3T^2, 4T^3, 5T^4] and [6T, 12T^2, 20T^3].")
+                               "rows are [3 t_f^2, 4 t_f^3, 5 t_f^4] and [6 t_f, 12 t_f^2, 20 t_f^3].")
     for factors, which in ((((1, 1, 1), (1, 1, 1)), "The velocity and acceleration rows lost their"),
                            (((1, 1, 1), (6, 12, 20)), "The velocity row lost its"),
                            (((3, 4, 5), (1, 1, 1)), "The acceleration row lost its")):
         if close(coeffs, _solve(ex, *factors, least_squares=True)):
             return Feedback(False, f"{which} factors from differentiating (numpy's solve calls that matrix "
-                                   "singular, and a least-squares solve hides it): q'(T) = 3 c3 T^2 + 4 c4 T^3 "
-                                   "+ 5 c5 T^4 and q''(T) = 6 c3 T + 12 c4 T^2 + 20 c5 T^3.")
+                                   "singular, and a least-squares solve hides it): q'(t_f) = 3 c3 t_f^2 + 4 c4 "
+                                   "t_f^3 + 5 c5 t_f^4 and q''(t_f) = 6 c3 t_f + 12 c4 t_f^2 + 20 c5 t_f^3.")
     reverse = quintic_coefficients(ex["q1"], ex["q0"], ex["duration"])
     if close(coeffs, reverse):
         return Feedback(False, "That is the reverse move, from pi back to 0: the training move starts at "
-                               "q(0) = 0 and ends at q(T) = pi.")
+                               "q(0) = 0 and ends at q(t_f) = pi.")
     if close(coeffs, -reference):
         return Feedback(False, "Right size, wrong sign: the move goes from 0 up to +pi, so c3 is positive.")
     unit_time = quintic_coefficients(ex["q0"], ex["q1"], 1.0)
     if close(coeffs, unit_time):
-        return Feedback(False, "Those are the coefficients for T = 1 s: the thesis's move takes T = "
-                               f"{ex['duration']:g} s, so put T = {ex['duration']:g} in the three end rows.")
+        return Feedback(False, "Those are the coefficients for t_f = 1 s: the thesis's move takes t_f = "
+                               f"{ex['duration']:g} s, so put t_f = {ex['duration']:g} in the three end rows.")
     if np.allclose(coeffs[:3], 0.0) and not np.allclose(coeffs, 0.0):
-        hint = ("c0 = c1 = c2 = 0 is right (the conditions at t = 0). Check the 3 x 3 system at t = T: rows "
-                "[T^3, T^4, T^5], [3T^2, 4T^3, 5T^4], [6T, 12T^2, 20T^3], right-hand side [pi, 0, 0].")
+        hint = ("c0 = c1 = c2 = 0 is right (the conditions at t = 0). Check the 3 x 3 system at t = t_f: rows "
+                "[t_f^3, t_f^4, t_f^5], [3 t_f^2, 4 t_f^3, 5 t_f^4], [6 t_f, 12 t_f^2, 20 t_f^3], right-hand "
+                "side [pi, 0, 0].")
     else:
         hint = ("Start at t = 0: q(0) = c0, q'(0) = c1, q''(0) = 2 c2, so c0 = c1 = c2 = 0 here. Then solve "
-                "the 3 x 3 system at t = T for c3, c4, c5.")
+                "the 3 x 3 system at t = t_f for c3, c4, c5.")
     precision = nearly(coeffs, reference)  # a Feedback that is False, so not `nearly(...) or ...`
     return precision if precision is not None else Feedback(False, "The numbers are off. " + hint)
 
 
 def solve_quintic_coefficients():
-    T, q1 = 3.0, np.pi
-    # t = 0: q(0) = c0 = 0, q'(0) = c1 = 0, q''(0) = 2 c2 = 0; t = T: three equations in c3, c4, c5
-    A = np.array([[T**3, T**4, T**5],
-                  [3 * T**2, 4 * T**3, 5 * T**4],
-                  [6 * T, 12 * T**2, 20 * T**3]])
+    tf, q1 = 3.0, np.pi   # the move's duration (s) and end angle (rad)
+    # t = 0: q(0) = c0 = 0, q'(0) = c1 = 0, q''(0) = 2 c2 = 0; t = tf: three equations in c3, c4, c5
+    A = np.array([[tf**3, tf**4, tf**5],
+                  [3 * tf**2, 4 * tf**3, 5 * tf**4],
+                  [6 * tf, 12 * tf**2, 20 * tf**3]])
     c345 = np.linalg.solve(A, [q1, 0.0, 0.0])
     return np.concatenate([[0.0, 0.0, 0.0], c345])
 
@@ -127,7 +137,7 @@ def _feature_tuple(value) -> tuple[tuple | None, Feedback | None]:
 
 
 def check_feature_choice(features) -> Feedback:
-    """Exercise 2: GP inputs for reverse moves that are not the mirror image of the training move."""
+    """Exercise 2: GP inputs for the moves that are not the mirror image of the training move."""
     features, problem = _feature_tuple(features)
     if problem is not None:
         return problem
@@ -144,16 +154,20 @@ def check_feature_choice(features) -> Feedback:
                                "the same position. Its envelope stays narrow, yet its RMS error is radians "
                                "on every other query in the comparison below. The torque law T = m L^2 q'' "
                                "names the input that carries the information.")
-    if features == ("qdd",):
-        return Feedback(True, "The torque law T = m L^2 q'' depends on the acceleration only, and every "
-                              "move here, forward or reverse, slow or fast, has accelerations inside the "
-                              "training range: the comparison below shows a distance near 0 and the "
-                              "smallest RMS error on the slower, shorter and half queries.")
-    return Feedback(True, "The acceleration carries the torque law T = m L^2 q'', and without velocity "
-                          "no input leaves the training range. Position adds nothing the law needs, though: "
-                          "in the comparison below (q, qdd) tracks every non-mirror query somewhat worse "
-                          "than acceleration alone, (\"qdd\",), and its envelope widens, because a reverse "
-                          "move pairs positions and accelerations the training never had together.")
+    if features == ("q", "qdd"):
+        return Feedback(False, "Acceleration is the input the torque law T = m L^2 q'' needs, but position "
+                               "is one input too many. Along the training move each position came with one "
+                               "acceleration: positive below pi/2, negative above. The half move brakes "
+                               "(negative acceleration) between pi/4 and pi/2, and the shorter move brakes "
+                               "(positive) between pi/2 and 3 pi/4: pairs of position and acceleration the "
+                               "training never had (the symmetry figure shows it as torque against "
+                               "position). In the comparison below the std of (q, qdd) on those queries "
+                               "climbs towards the prior's (std/prior), and it tracks worse than "
+                               "acceleration alone. Drop \"q\".")
+    return Feedback(True, "The torque law T = m L^2 q'' depends on the acceleration only, and every "
+                          "move here, forward or reverse, slow or fast, has accelerations inside the "
+                          "training range: the comparison below shows a distance near 0, a std far below "
+                          "the prior's, and the smallest RMS error on the slower, shorter and half queries.")
 
 
 def solve_feature_choice():

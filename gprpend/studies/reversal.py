@@ -15,6 +15,7 @@ Everything the notebook shows is computed here:
 - the "honest account" helpers explain the outcome: :func:`distance_to_training` (how far, in
   learned length scales, each query point is from the training inputs), :func:`envelope_ratio`
   (how much wider the covariance envelope is on the query than on the training),
+  :func:`prior_fraction` (how close the query's std comes to the prior's, where the GP guesses),
   :func:`mirror_torque_gap` (the quintic symmetry: does the query need, at each position, the
   torque the training had there?), :func:`compare` (a table over setups and queries), and
   :func:`play_with_feedback` (the GP torques plus a PD correction, the bridge to notebook 05).
@@ -51,11 +52,11 @@ ATTRIBUTIONS = (
     ("torque law", "T = m L^2 q''", "thesis"),
     ("GP inputs", "(q, qd), measured with noise", "thesis"),
     ("query", "reverse move pi -> 0, equal and opposite velocity", "thesis"),
-    ("duration", "3 s (train 0-3 s, query 3-6 s)", "derived (the thesis's figures 10-11)"),
-    ("sample rate", "100 Hz, torque held over each sample", "package's choice (the thesis gives none)"),
-    ("mass, length", "1 kg, 0.5 m", "package's choice (the thesis gives neither)"),
-    ("noise", "0.01 rad, 0.05 rad/s", "package's choice (the thesis: 'random added noise')"),
-    ("hyperparameters", "learned by ML-II", "package's choice (the thesis does not say)"),
+    ("duration", "3 s (train 0-3 s, query 3-6 s)", "derived (thesis figures 10-11)"),
+    ("sample rate", "100 Hz, torque held over each sample", "package (the thesis gives none)"),
+    ("mass, length", "1 kg, 0.5 m", "package (the thesis gives neither)"),
+    ("noise", "0.01 rad, 0.05 rad/s", "package (thesis: 'random added noise')"),
+    ("hyperparameters", "max. marginal likelihood (ML-II)", "package (the thesis does not say)"),
     ("kernel", "squared exponential, one length scale per input", "thesis (its Appendix)"),
 )
 """Where each setting of :class:`Setup` comes from: (setting, value, source)."""
@@ -316,8 +317,23 @@ def distance_to_training(result: Result) -> np.ndarray:
 
 
 def envelope_ratio(result: Result) -> float:
-    """Mean torque std on the query divided by the mean torque std on the training inputs."""
+    """Mean torque std on the query divided by the mean torque std on the training inputs.
+
+    A ratio against the model's own training std: a model that fits its training torques very
+    tightly (small noise variance) has a small denominator, so its ratio grows large even where the
+    query std is still well below the prior's (compare :func:`prior_fraction`).
+    """
     return float(np.mean(result.torque_std) / np.mean(result.fit_std))
+
+
+def prior_fraction(result: Result) -> float:
+    """Largest torque std on the query divided by the prior's signal std ``sqrt(sf2)`` (N m / N m).
+
+    Near 0: the GP is as sure as the data allow; near 1: it knows no more there than its prior, so
+    its torque is a guess. Unlike :func:`envelope_ratio` it does not depend on how tightly the model
+    fits its training data, so it compares across models.
+    """
+    return float(np.max(result.torque_std) / np.sqrt(result.gp.kernel.signal_variance))
 
 
 def feature_ranges(result: Result) -> dict:
@@ -371,6 +387,7 @@ def result_row(name: str, result: Result) -> dict:
         raise TypeError(f"result must be a Result, got {type(result).__name__}")
     return {"setup": str(name), "query": result.query_kind, "features": ",".join(result.setup.features),
             "lml": result.lml, "envelope_ratio": envelope_ratio(result),
+            "prior_fraction": prior_fraction(result),
             "max_distance": float(distance_to_training(result).max()), "errors": result.errors, "result": result}
 
 
@@ -396,14 +413,16 @@ def hyperparameters_of(result: Result) -> dict:
 
 
 def comparison_table(rows: list[dict]) -> Table:
-    """The rows of :func:`compare` as a :class:`~gprpend.tables.Table`: position errors in rad, LML of
-    the standardized torques, the envelope's widening and the query's largest distance from the
-    training data in length scales."""
-    return Table(("setup", "query", "RMS (rad)", "max (rad)", "final (rad)", "LML", "envelope x", "distance"),
+    """The rows of :func:`compare` as a :class:`~gprpend.tables.Table`: position errors (RMS and final)
+    in rad, LML of the standardized torques, the envelope's widening (``envelope x``,
+    :func:`envelope_ratio`), the query's largest std as a fraction of the prior's (``std/prior``,
+    :func:`prior_fraction`) and the query's largest distance from the training data in length scales."""
+    return Table(("setup", "query", "RMS (rad)", "final (rad)", "LML", "envelope x", "std/prior", "distance"),
                  tuple((r["setup"], r["query"], formatted(r["errors"].rms, "{:.4f}"),
-                        formatted(r["errors"].max, "{:.4f}"), formatted(r["errors"].final, "{:+.4f}"),
+                        formatted(r["errors"].final, "{:+.4f}"),
                         formatted(r["lml"], "{:.1f}"), formatted(r["envelope_ratio"], "{:.1f}"),
-                        formatted(r["max_distance"], "{:.1f}")) for r in rows))
+                        formatted(r["prior_fraction"], "{:.2f}"), formatted(r["max_distance"], "{:.1f}"))
+                       for r in rows))
 
 
 def play_with_feedback(result: Result, kp: float = 20.0, kd: float = 5.0) -> dict:

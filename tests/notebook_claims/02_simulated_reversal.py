@@ -1,10 +1,16 @@
 # Claims of notebooks/02_simulated_reversal.ipynb, run in its namespace after its last cell.
 # (They were the notebook's 14 asserts; the sweep, the length-scale and the quintic claims are new.)
 
+# exercise 1's answer is not in reach above its check: the notebook does not import the library's solver
+assert "quintic_coefficients" not in dir()
+from gprpend.motion import quintic_coefficients  # noqa: E402
+
 # section 1: the library's quintic is the thesis's move, and the worked solution agrees with it
 assert np.allclose(quintic_coefficients(0.0, np.pi, setup.duration)[:3], 0.0)
 assert np.allclose(exercises.get("quintic_coefficients").solution(), quintic_coefficients(0.0, np.pi, 3.0))
 assert abs(move.t[move.qd.argmax()] - setup.duration / 2) < 0.02
+# "positive below pi/2, negative above" (section 5 leans on it)
+assert abs(move.q[move.qdd > 0][-1] - np.pi / 2) < 0.05 and np.all(move.qdd[move.q > np.pi / 2 + 0.05] < 1e-9)
 
 # section 2: the thesis setup misses by radians ...
 assert abs(thesis.errors.final) > 0.5 and thesis.errors.rms > 0.5
@@ -34,6 +40,8 @@ assert position_only.errors.rms < 0.05 and long_velocity.errors.rms < 0.05
 assert position_only.errors.rms < 5 * floor.rms
 assert thesis.lml > position_only.lml
 assert rv.envelope_ratio(position_only) < 2 < 5 < rv.envelope_ratio(thesis)
+# "a few hundredths of its prior's"; the thesis model's std reaches the prior's (std/prior 1.00)
+assert rv.prior_fraction(position_only) < 0.1 and rv.prior_fraction(thesis) > 0.99
 
 # section 5: position only fails off the mirror, acceleration follows; all three inputs leave the data
 for _kind in ("slower", "shorter", "half"):
@@ -41,13 +49,24 @@ for _kind in ("slower", "shorter", "half"):
     assert row["position only (q)", _kind]["errors"].rms > 5 * row["acceleration (qdd)", _kind]["errors"].rms
     assert row["position only (q)", _kind]["envelope_ratio"] < 2
     # "adding position to acceleration makes every non-mirror query somewhat worse and widens the envelope"
-    assert (row["position, acceleration (q, qdd)", _kind]["errors"].rms
+    assert (row["(q, qdd)", _kind]["errors"].rms
             > row["acceleration (qdd)", _kind]["errors"].rms)
-    assert row["position, acceleration (q, qdd)", _kind]["envelope_ratio"] > 10
+    assert row["(q, qdd)", _kind]["envelope_ratio"] > 10
     # exercise 2's feedback: with velocity, worse than acceleration alone
     assert row["all three (q, qd, qdd)", _kind]["errors"].rms > row["acceleration (qdd)", _kind]["errors"].rms
     assert row["thesis (q, qd)", _kind]["errors"].rms > row["acceleration (qdd)", _kind]["errors"].rms
 assert row["position only (q)", "mirror"]["errors"].rms < row["acceleration (qdd)", "mirror"]["errors"].rms
+# (q, qdd): its std on the shorter and half queries climbs most of the way to the prior's; its distance
+# (1.3-1.7) is below the thesis model's while its envelope x is above it, because it fits its training
+# torques far more tightly
+for _kind in ("shorter", "half"):
+    assert row["(q, qdd)", _kind]["prior_fraction"] > 0.6
+for _kind in ("slower", "shorter", "half"):
+    assert 1.0 < row["(q, qdd)", _kind]["max_distance"] < 2.0
+    assert row["(q, qdd)", _kind]["envelope_ratio"] > rv.envelope_ratio(thesis)
+assert row["(q, qdd)", "mirror"]["max_distance"] < 0.5 < 4 < row["thesis (q, qd)", "mirror"]["max_distance"]
+assert fit_std["(q, qdd)"] < fit_std["thesis (q, qd)"] / 5
+assert all(row["acceleration (qdd)", _k]["prior_fraction"] < 0.05 for _k in ("slower", "shorter", "half"))
 assert row["all three (q, qd, qdd)", "mirror"]["errors"].rms > 1.0
 for _kind in ("mirror", "slower", "shorter"):
     assert row["all three (q, qd, qdd)", _kind]["max_distance"] > 2

@@ -62,6 +62,19 @@ def test_envelope_and_distance_flag_the_extrapolation(thesis, position_only):
     assert ranges["qd"][2] < -1.5 and ranges["qd"][0] > -0.5  # query velocities the training never had
 
 
+def test_prior_fraction_compares_models_where_the_envelope_ratio_cannot(thesis, position_only):
+    """std/prior is 1 where the GP knows nothing (the thesis model's reverse query) and small inside the
+    data; the envelope ratio, against each model's own training std, is large for a tightly fitted model
+    whose query std is still well below its prior's."""
+    assert rv.prior_fraction(thesis) > 0.95
+    assert rv.prior_fraction(position_only) < 0.1
+    tight = rv.run(rv.Setup(features=("q", "qdd")), "slower")
+    assert rv.envelope_ratio(tight) > rv.envelope_ratio(thesis)
+    assert rv.prior_fraction(tight) < 0.8 < rv.prior_fraction(thesis)
+    text = rv.comparison_table([rv.result_row("thesis", thesis)]).to_text()
+    assert "std/prior" in text and "1.00" in text
+
+
 def test_mirror_symmetry_of_the_quintic():
     s = rv.Setup()
     assert rv.mirror_torque_gap(s, "mirror") < 1e-6

@@ -49,9 +49,9 @@ for _kind in ("slower", "shorter", "half"):
     assert row["position only (q)", _kind]["errors"].rms > 5 * row["acceleration (qdd)", _kind]["errors"].rms
     assert row["position only (q)", _kind]["envelope_ratio"] < 2
     # "adding position to acceleration makes every non-mirror query somewhat worse and widens the envelope"
-    assert (row["(q, qdd)", _kind]["errors"].rms
+    assert (row["position, acceleration (q, qdd)", _kind]["errors"].rms
             > row["acceleration (qdd)", _kind]["errors"].rms)
-    assert row["(q, qdd)", _kind]["envelope_ratio"] > 10
+    assert row["position, acceleration (q, qdd)", _kind]["envelope_ratio"] > 10
     # exercise 2's feedback: with velocity, worse than acceleration alone
     assert row["all three (q, qd, qdd)", _kind]["errors"].rms > row["acceleration (qdd)", _kind]["errors"].rms
     assert row["thesis (q, qd)", _kind]["errors"].rms > row["acceleration (qdd)", _kind]["errors"].rms
@@ -60,12 +60,13 @@ assert row["position only (q)", "mirror"]["errors"].rms < row["acceleration (qdd
 # (1.3-1.7) is below the thesis model's while its envelope x is above it, because it fits its training
 # torques far more tightly
 for _kind in ("shorter", "half"):
-    assert row["(q, qdd)", _kind]["prior_fraction"] > 0.6
+    assert row["position, acceleration (q, qdd)", _kind]["prior_fraction"] > 0.6
 for _kind in ("slower", "shorter", "half"):
-    assert 1.0 < row["(q, qdd)", _kind]["max_distance"] < 2.0
-    assert row["(q, qdd)", _kind]["envelope_ratio"] > rv.envelope_ratio(thesis)
-assert row["(q, qdd)", "mirror"]["max_distance"] < 0.5 < 4 < row["thesis (q, qd)", "mirror"]["max_distance"]
-assert fit_std["(q, qdd)"] < fit_std["thesis (q, qd)"] / 5
+    assert 1.0 < row["position, acceleration (q, qdd)", _kind]["max_distance"] < 2.0
+    assert row["position, acceleration (q, qdd)", _kind]["envelope_ratio"] > rv.envelope_ratio(thesis)
+assert (row["position, acceleration (q, qdd)", "mirror"]["max_distance"] < 0.5 < 4
+        < row["thesis (q, qd)", "mirror"]["max_distance"])
+assert fit_std["position, acceleration (q, qdd)"] < fit_std["thesis (q, qd)"] / 5
 assert all(row["acceleration (qdd)", _k]["prior_fraction"] < 0.05 for _k in ("slower", "shorter", "half"))
 assert row["all three (q, qd, qdd)", "mirror"]["errors"].rms > 1.0
 for _kind in ("mirror", "slower", "shorter"):

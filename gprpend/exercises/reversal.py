@@ -17,9 +17,8 @@
    Its "why" is a manually graded markdown cell (``feature_choice_why``, 1 point). Rubric: the point
    for an argument that names both reasons, (i) the torque depends on the acceleration only, and (ii)
    each extra input takes the queries outside the training data: velocity by its sign, position by
-   pairing with accelerations the training never had at that position (the symmetry figure). A
-   student whose choice was wrong but whose argument is right on (i) and (ii) for their reading still
-   gets the point; "because the check said so" does not.
+   pairing with accelerations the training never had at that position (the symmetry figure). The
+   point is for the argument, not for the choice graded above; "because the check said so" scores 0.
 """
 
 from __future__ import annotations

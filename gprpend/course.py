@@ -103,7 +103,9 @@ def grade(course, env: dict | None = None) -> Table:
 
 
 def scores(course) -> Table:
-    """The gradebook's autograded points: one row per (student, assignment, exercise)."""
+    """The gradebook's points: one row per (student, assignment, exercise). ``graded`` says how:
+    ``auto``, ``by hand`` (a score given in nbgrader's formgrader, which takes precedence), or
+    ``grade by hand`` (a manually graded cell nobody has scored yet: its points read 0 until then)."""
     path = Path(course) / "gradebook.db"
     if not path.is_file():
         raise CourseError(f"no gradebook in {course}: run release and grade first")
@@ -119,9 +121,13 @@ def scores(course) -> Table:
                     continue
                 for notebook in submission.notebooks:
                     for g in notebook.grades:
-                        rows.append((student.id, assignment.name, g.name, float(g.auto_score or 0.0),
-                                     float(g.max_score)))
-    return Table(("student", "assignment", "exercise", "points", "out of"), sorted(rows), digits=3)
+                        if g.needs_manual_grade:
+                            status = "grade by hand"
+                        else:
+                            status = "by hand" if g.manual_score is not None else "auto"
+                        rows.append((student.id, assignment.name, g.name, float(g.score or 0.0),
+                                     float(g.max_score), status))
+    return Table(("student", "assignment", "exercise", "points", "out of", "graded"), sorted(rows), digits=3)
 
 
 FLAGGED = {

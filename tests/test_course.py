@@ -48,7 +48,7 @@ def graded(tmp_path_factory):
     env = {**__import__("os").environ, exercises.base.SOLUTIONS_ENV: "1", "GPRPEND_FAST": "1",
            "OPENBLAS_NUM_THREADS": "1"}
     table = course.grade(root, env=env)
-    return root, {(r["student"], r["exercise"]): (r["points"], r["out of"]) for r in table.records()}
+    return root, {(r["student"], r["exercise"]): (r["points"], r["out of"]) for r in table.records()}, table
 
 
 def test_every_notebook_has_its_exercises_in_place():
@@ -65,13 +65,13 @@ def test_the_release_holds_no_solution():
 
 
 def test_solved_notebooks_get_full_marks(graded):
-    _, points = graded
+    _, points, _ = graded
     for ex in exercises.all_exercises():
         assert points["solved", ex.name] == (ex.points, ex.points), ex.name
 
 
 def test_the_untouched_release_gets_zero_and_every_other_cell_runs(graded):
-    root, points = graded
+    root, points, _ = graded
     for ex in exercises.all_exercises():
         assert points["blank", ex.name] == (0, ex.points), ex.name
     for name in NOTEBOOKS:
@@ -84,7 +84,7 @@ def test_the_untouched_release_gets_zero_and_every_other_cell_runs(graded):
 
 
 def test_a_typical_wrong_answer_loses_the_points_and_names_the_slip(graded):
-    root, points = graded
+    root, points, _ = graded
     for ex in exercises.all_exercises():
         assert points["wrong", ex.name] == (0, ex.points), ex.name
         nb = _cells(root / "autograded" / "wrong" / ex.notebook / f"{ex.notebook}.ipynb")
@@ -94,7 +94,15 @@ def test_a_typical_wrong_answer_loses_the_points_and_names_the_slip(graded):
 
 
 def test_flags_name_the_solved_copies_and_never_an_honest_submission(graded):
-    root, _ = graded
+    root, _, _ = graded
     found = course.flags(root).records()
     assert {r["student"] for r in found} == {"solved"}, found  # the source notebooks call exercises.solution
     assert {r["why"] for r in found} == {"calls a worked solution"}
+
+
+def test_cells_graded_by_hand_are_marked_so_and_every_exercise_is_autograded(graded):
+    _, _, table = graded
+    autograded = {e.name for e in exercises.all_exercises()}
+    for row in table.records():
+        expected = "auto" if row["exercise"] in autograded else "grade by hand"
+        assert row["graded"] == expected, row

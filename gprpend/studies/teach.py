@@ -52,6 +52,46 @@ def teaching_calibration(plant, rest: float | None = None, seed=0, max_points: i
                            max_points=max_points, **options)
 
 
+ONE_PUSH = ((1.0, 1.0),)
+"""The FSR check's scripted push on the twin: (start, duration) in s."""
+
+
+def fsr_check(recording, band=teach.BAND) -> str:
+    """Whether one firm push on the force sensor lands in the push ``band`` (V): the message notebook
+    04's FSR check prints, wrapped at 100 characters.
+
+    ``recording`` holds the push (a Recording with ``fsr`` and ``angle``, e.g. ``LiveRig.record``).
+    The band depends on the divider resistor and the 5 V supply, so a real sensor may read its
+    pressed plateau elsewhere; the message then proposes a band around the plateau (the median of the
+    filtered samples above 80 % of its largest value).
+    """
+    import textwrap
+
+    session = teach.TeachingSession.from_recording(recording)
+    filtered = teach.filter_fsr(session.fsr, session.sample_rate)
+    windows = teach.detect_pushes(filtered, band)
+    top = float(np.max(filtered))
+    plateau = float(np.median(filtered[filtered >= 0.8 * top])) if top > 0 else 0.0
+    seen = f"the filtered FSR read up to {top:.2f} V, its pressed plateau about {plateau:.2f} V"
+    if top < 1.0:
+        text = (f"No push seen: {seen}. Push firmly on the sensor itself, and check its wiring and "
+                "supply (untouched it reads about 0 V).")
+    elif not windows or not band[0] <= plateau <= band[1]:
+        text = (f"The pressed plateau is outside the band {band[0]:.2f}-{band[1]:.2f} V: {seen}. "
+                f"Set FSR_BAND = ({plateau - 0.03:.2f}, {plateau + 0.02:.2f}) in this cell, run it again and look at "
+                "figure 4's zoom: the filtered trace should stay inside the band while you push.")
+    elif len(windows) > 1:
+        text = (f"One push gave {len(windows)} windows in the band {band[0]:.2f}-{band[1]:.2f} V "
+                f"({seen}): the trace leaves the band while pressed. Centre FSR_BAND on the "
+                f"plateau, "
+                f"e.g. ({plateau - 0.03:.2f}, {plateau + 0.02:.2f}), or push more steadily.")
+    else:
+        w = windows[0]
+        text = (f"One push, one window: {w.length} samples ({w.length / session.sample_rate:.2f} s) "
+                f"inside the band {band[0]:.2f}-{band[1]:.2f} V; {seen}. The band fits this sensor.")
+    return textwrap.fill(text, 100)
+
+
 def pipelines_table(tables) -> Table:
     """Several Table 1s (one per pipeline) as one Table, a pipeline column first."""
     tables = [t.as_table() for t in tables]
@@ -174,7 +214,7 @@ SENSITIVITY = (
     ("gear breakaway = sliding friction (0.35 N m)", {"params": {"gear_static_friction": 0.35}}),
     ("viscous friction x2", {"params": {"gear_viscous_friction": 0.04}}),
     ("link mass / 2", {"params": {"link_mass": 0.06}}),
-    ("calibration GP on 400 points, not 200", {"calibration": {"max_points": 400}}),
+    ("teaching GP on 400 points, not 200", {"calibration": {"max_points": 400}}),
     ("no breakaway or sliding friction (viscous 0.3 N m s/rad)", {"params": _VISCOUS_ONLY}),
     ("the same, physical scaling", {"params": _VISCOUS_ONLY, "pipeline": teach.THESIS_PHYSICAL}),
 )
@@ -187,37 +227,43 @@ of :func:`teaching_calibration`)."""
 def table1_sensitivity(seed=0, variants=SENSITIVITY) -> Table:
     """What moves each column of Table 1: the thesis pipeline's percent errors for each variant.
 
-    Each row is a fresh twin (``seed``), its own teaching calibration and push data, and figure 4's
-    scripted session. When a row changes the twin, its training speeds change too; the hand then
-    pushes at :data:`PUSH_RATE` times (the row's push-data rate / the default push-data rate), so
-    the link keeps the push data's pace as the thesis assumes, and only the rig differs. Columns:
-    the variant, the push data's mean rate and the hand's rate (deg/s, negative: counter-clockwise), the three percent errors, the
-    final desired and achieved positions (deg).
+    Each row is a twin (``seed``) with its own teaching calibration and push data, and figure 4's
+    scripted session. Rows that share the twin's parameters and calibration options share one
+    calibrated twin, copied as it stood after calibrating, so they see the same session noise as the
+    notebook's session (the defaults row *is* the notebook's session). When a row changes the twin,
+    its training speeds change too; the hand then pushes at :data:`PUSH_RATE` times (the row's
+    push-data rate / the default push-data rate), so the link keeps the push data's pace as the
+    thesis assumes, and only the rig differs. Columns: the variant, the push data's mean rate, the
+    hand's rate and the link's mean rate inside the pushes (deg/s, negative: counter-clockwise),
+    the three percent errors, the final desired and achieved positions (deg).
     """
+    import copy
     import dataclasses
 
     from gprpend.plants.twin_params import TwinParameters
 
     base_rate = None
-    rows, calibrations = [], {}
+    rows, calibrated = [], {}
     for label, change in variants:
         params = dataclasses.replace(TwinParameters(), **change.get("params", {}))
-        twin = RigTwin(params, seed=seed)
         options = change.get("calibration", {})
         key = (repr(params), tuple(sorted(options.items())))
-        if key not in calibrations:  # rows that share the twin and its calibration calibrate once
-            calibrations[key] = teaching_calibration(twin, seed=seed, **options)
-        cal = calibrations[key]
-        twin.reset()
+        if key not in calibrated:  # rows that share the twin and its calibration calibrate once
+            fresh = RigTwin(params, seed=seed)
+            calibrated[key] = (teaching_calibration(fresh, seed=seed, **options), fresh)
+        cal, after_calibration = calibrated[key]
+        twin = copy.deepcopy(after_calibration)  # the same noise from here on as the first such row
         template = teach.push_template(cal.motion)
         rate_0 = template_rate(template)
         base_rate = rate_0 if base_rate is None else base_rate
         rate = change.get("rate", PUSH_RATE * rate_0 / base_rate)
         session = scripted_session(twin, change.get("pushes", FIGURE4_PUSHES), rate=rate)
         out = teach.run_session(session, template, cal.model, twin, change.get("pipeline", teach.THESIS))
-        rows.append((label, DEG * rate_0, DEG * rate, *map(float, out.table.percent), DEG * float(out.desired.q[-1]),
-                     DEG * float(out.achieved.q[len(out.achieved) - 1])))
-    rows.append(("the thesis (its rig, its definition)", "", "", *THESIS_TABLE1["percent"], "", ""))
-    return Table(("variant", "push data's rate (deg/s)", "hand's rate (deg/s)", "desired vs achieved (%)",
-                  "desired vs predicted (%)", "predicted vs achieved (%)", "final desired (deg)",
-                  "final achieved (deg)"), rows, title="Table 1 (thesis pipeline): what moves each column", digits=3)
+        link = float(np.mean(link_rates(out)))
+        rows.append((label, DEG * rate_0, DEG * rate, DEG * link, *map(float, out.table.percent),
+                     DEG * float(out.desired.q[-1]), DEG * float(out.achieved.q[len(out.achieved) - 1])))
+    rows.append(("the thesis (its rig, its definition)", "", "", "", *THESIS_TABLE1["percent"], "", ""))
+    return Table(("variant", "push data's rate (deg/s)", "hand's rate (deg/s)", "link's rate in pushes (deg/s)",
+                  "desired vs achieved (%)", "desired vs predicted (%)", "predicted vs achieved (%)",
+                  "final desired (deg)", "final achieved (deg)"), rows,
+                 title="Table 1 (thesis pipeline): what moves each column", digits=3)

@@ -38,7 +38,7 @@ assert abs(slow["predicted vs achieved (%)"] - base["predicted vs achieved (%)"]
 twin_rows = [sens[k] for k in sens if k.startswith(("gear breakaway", "no viscous", "viscous friction", "link mass"))]
 assert all(25 < r["predicted vs achieved (%)"] < 33 for r in twin_rows), twin_rows
 assert physical["predicted vs achieved (%)"] < base["predicted vs achieved (%)"] - 3
-assert sens["calibration GP on 400 points, not 200"]["predicted vs achieved (%)"] < base["predicted vs achieved (%)"] - 3
+assert sens["teaching GP on 400 points, not 200"]["predicted vs achieved (%)"] < base["predicted vs achieved (%)"] - 3
 assert sens["the same, physical scaling"]["predicted vs achieved (%)"] == min(
     r["predicted vs achieved (%)"] for r in rows[:-1])
 

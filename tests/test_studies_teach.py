@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from gprpend import teach
+from gprpend.plants.twin import RigTwin
 from gprpend.plants.twin_params import TwinParameters
 from gprpend.studies import teach as study
 
@@ -82,3 +83,23 @@ def test_sensitivity_study_isolates_what_moves_each_column():
     assert physical["desired vs predicted (%)"] == pytest.approx(base["desired vs predicted (%)"], abs=0.5)
     thesis = rows["the thesis (its rig, its definition)"]
     assert (thesis["desired vs achieved (%)"], thesis["desired vs predicted (%)"]) == (18.2, 3.7)
+
+
+def test_sensitivity_rows_that_share_the_twin_share_its_session():
+    variants = [v for v in study.SENSITIVITY if v[0].startswith(("twin defaults", "physical"))]
+    base, physical = study.table1_sensitivity(variants=variants).records()[:2]
+    # the same teaching session (same noise): only the scaling differs between the two rows
+    assert physical["final desired (deg)"] == base["final desired (deg)"]
+    assert physical["link's rate in pushes (deg/s)"] == base["link's rate in pushes (deg/s)"]
+    assert physical["desired vs predicted (%)"] != base["desired vs predicted (%)"]
+
+
+def test_fsr_check_says_whether_one_push_lands_in_the_band():
+    twin = RigTwin(seed=0)
+    push = study.scripted_session(twin, study.ONE_PUSH, duration=3.0)
+    assert "The band fits this sensor" in study.fsr_check(push)
+    missed = study.fsr_check(push, band=(4.50, 4.60))
+    assert "outside the band 4.50-4.60 V" in missed and "FSR_BAND = (4.89, 4.94)" in missed
+    quiet = study.scripted_session(twin, (), duration=2.0)
+    assert study.fsr_check(quiet).startswith("No push seen")
+    assert all(len(line) <= 100 for line in study.fsr_check(push, band=(4.5, 4.6)).splitlines())

@@ -5,7 +5,7 @@ import numpy as np
 assert len(windows) == 3, windows
 assert chopped[2] > 3 and chopped[4] > 3, chopped  # "chopping one push into many"
 
-# "about 78 deg/s inside the first two pushes (66 deg/s in the short third) ... mean rate of 77 deg/s"
+# "about -78 deg/s inside the first two pushes (-66 deg/s in the short third) ... mean rate of -77 deg/s"
 rates = DEG * np.array(study.link_rates(thesis))
 assert np.all(np.abs(rates[:2] + 78) < 3) and abs(rates[2] + 66) < 4, rates
 assert abs(DEG * study.template_rate(template) + 77) < 2, study.template_rate(template)
@@ -21,6 +21,10 @@ assert pct[1] < 6.0 and pct[2] > pct[1], pct
 assert 22 < pct[2] < 33, pct
 assert abs(DEG * thesis.desired.q[-1] + 155) < 8 and abs(DEG * thesis.achieved.q[-1] + 61) < 10
 assert abs(DEG * thesis.predicted.q[-1] + 151) < 8  # "the prediction is right"
+assert abs(final["predicted"] + 151) < 1 and abs(final["achieved"] - DEG * thesis.achieved.q[-1]) < 1e-9
+
+# "our teaching GP answers about -0.27 V there ... below the breakaway"
+assert abs(np.mean(zero_volts) + 0.27) < 0.01 and np.max(np.abs(zero_volts)) < breakaway
 
 # per push: undershoots 1 and 2, push 3 does not move; volts 0.41-0.48 V against a 0.40 V breakaway
 per = study.per_push(thesis, template).records()
@@ -33,20 +37,39 @@ assert abs(per[2]["scale factor"] - 0.30) < 0.03
 sens = {r["variant"]: r for r in study.table1_sensitivity().records()}
 rows = list(sens.values())
 base, slow, quick, physical = rows[0], rows[1], rows[2], rows[3]
-assert 5 < slow["desired vs predicted (%)"] < 10 and 5 < quick["desired vs predicted (%)"] < 10
-assert abs(slow["predicted vs achieved (%)"] - base["predicted vs achieved (%)"]) < 0.5
-twin_rows = [sens[k] for k in sens if k.startswith(("gear breakaway", "no viscous", "viscous friction", "link mass"))]
-assert all(25 < r["predicted vs achieved (%)"] < 33 for r in twin_rows), twin_rows
+link = "link's rate in pushes (deg/s)"
+# "3.1 % when the link moves at -74 deg/s, 6.5 % at -64 deg/s and 9.4 % at -84 deg/s" (push data -77)
+assert [round(r[link]) for r in (base, slow, quick)] == [-74, -64, -84], [base, slow, quick]
+assert [round(r["desired vs predicted (%)"], 1) for r in (base, slow, quick)] == [3.1, 6.5, 9.4]
+# "it stays at 27.5 %"; "desired vs achieved does move there (26.2-32.5 %)"
+assert all(abs(r["predicted vs achieved (%)"] - base["predicted vs achieved (%)"]) < 0.05 for r in (slow, quick))
+assert round(slow["desired vs achieved (%)"], 1) == 26.2 and round(quick["desired vs achieved (%)"], 1) == 32.5
+# "no change to the twin brings predicted vs achieved below 25 %: 25.8-32.3 % ..., and 29.9 %"
+twin_rows = [sens[k] for k in sens if k.startswith(("gear breakaway", "viscous friction", "link mass"))]
+assert len(twin_rows) == 3 and all(25.7 < r["predicted vs achieved (%)"] < 32.4 for r in twin_rows), twin_rows
+dry_free = sens["no breakaway or sliding friction (viscous 0.3 N m s/rad)"]
+assert round(dry_free["predicted vs achieved (%)"], 1) == 29.9
+assert abs(dry_free["final desired (deg)"] + 80) < 3  # "it sinks back ... ends at -80 deg"
+# the physical-scaling row is the notebook's session (it matches the pipelines table)
+assert physical["final desired (deg)"] == base["final desired (deg)"]
 assert physical["predicted vs achieved (%)"] < base["predicted vs achieved (%)"] - 3
 assert sens["teaching GP on 400 points, not 200"]["predicted vs achieved (%)"] < base["predicted vs achieved (%)"] - 3
 assert sens["the same, physical scaling"]["predicted vs achieved (%)"] == min(
     r["predicted vs achieved (%)"] for r in rows[:-1])
+# "no twin row with the thesis's own scaling comes near it (the lowest is 20.9 %)"
+thesis_scaled = [r for k, r in sens.items() if "physical" not in k and not k.startswith("the thesis")]
+assert round(min(r["predicted vs achieved (%)"] for r in thesis_scaled), 1) == 20.9
 
 # percent readings: ours is the smallest; RMS / mean |error| is 1.2-1.4; the thesis's rows need 5.7x
 readings_rows = readings.records()
 ours = readings_rows[0]
 for r in readings_rows[1:-1]:
     assert all(r[k] >= ours[k] * 0.9 for k in ours if k != "definition"), r
+# "every other reading about doubles ours (54.6-60.5 % against 27.5-29.8 %)"; final reading 2.9 < 3.1
+for r in readings_rows[1:-1]:
+    assert r["desired vs achieved"] > 1.8 * ours["desired vs achieved"], r
+    assert r["predicted vs achieved"] > 1.8 * ours["predicted vs achieved"], r
+assert readings_rows[2]["desired vs predicted"] < ours["desired vs predicted"]
 ratios = [v for k, v in readings_rows[-1].items() if k != "definition"]
 assert all(1.15 < v < 1.45 for v in ratios), ratios
 assert abs(rms_ratio - 5.7) < 0.05
@@ -57,6 +80,14 @@ assert abs(by_name["kinesthetic"][0] - by_name["thesis"][0]) < 3
 assert by_name["kinesthetic, absolute"][0] < 0.5 * by_name["kinesthetic"][0]
 assert by_name["kinesthetic + PD"][0] < 1 and best.pipeline.name in ("kinesthetic + PD", "thesis + PD")
 assert fast[0].table.percent[1] > 2 * pct[1] and fast[1].table.percent[0] < 1  # a faster hand
+
+# "confident, and still wrong": a small share flagged; "the link is really at -47 or -128 deg"
+assert conf["flagged_fraction"] < 0.15
+starts = [DEG * thesis.desired.q[w.start] for w in thesis.windows[1:]]
+assert abs(starts[0] + 47) < 2 and abs(starts[1] + 128) < 2, starts
+
+# the FSR check on the twin: one push lands in the thesis's band
+assert "The band fits this sensor" in study.fsr_check(one_push, FSR_BAND)
 
 # "figure 7 ... the short third push peaks near 40 deg/s, the push data at 141 deg/s"
 w3 = windows[2]

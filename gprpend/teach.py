@@ -449,8 +449,9 @@ def confidence_summary(std, windows, model) -> dict:
 
     ``std`` is the GP's standard deviation along the query (V), ``windows`` the session's push
     windows and ``model`` the :class:`~gprpend.calibration.VoltageModel` (its ``train_std``, the
-    median std on its own training data, and ``flag_factor``). Returns ``max_ratio`` (largest std
-    over ``train_std``), ``flagged_fraction`` (share of samples the model flags), ``flag_factor``,
+    95th percentile of its std along its own training run, and ``flag_factor``). Returns
+    ``max_ratio`` (largest std over ``train_std``), ``flagged_fraction`` (share of samples the
+    model flags), ``flag_factor``,
     ``flagged_pushes`` (1-based numbers of pushes whose std exceeds the flag limit, by
     :func:`confidence_flags`) and ``n_pushes``.
     """

@@ -71,7 +71,7 @@ def test_template_rate_is_final_position_over_duration(outcome):
 
 
 def test_sensitivity_study_isolates_what_moves_each_column():
-    variants = [v for v in study.SENSITIVITY if v[0].startswith(("twin defaults", "hand at 97", "physical"))]
+    variants = [v for v in study.SENSITIVITY if v[0].startswith(("twin defaults", "hand at -97", "physical"))]
     table = study.table1_sensitivity(variants=variants)
     rows = {r["variant"]: r for r in table.records()}
     base, fast, physical = (rows[v[0]] for v in variants)

@@ -216,9 +216,9 @@ def percent_definitions(outcome) -> Table:
 _VISCOUS_ONLY = {"gear_static_friction": 0.0, "gear_coulomb_friction": 0.0, "gear_viscous_friction": 0.3}
 
 SENSITIVITY = (
-    ("twin defaults, hand at 86 deg/s (the notebook's session)", {}),
-    ("hand at 74 deg/s (1.3 rad/s)", {"rate": -1.3}),
-    ("hand at 97 deg/s (1.7 rad/s)", {"rate": -1.7}),
+    ("twin defaults, hand at -86 deg/s (the notebook's session)", {}),
+    ("hand at -74 deg/s (-1.3 rad/s)", {"rate": -1.3}),
+    ("hand at -97 deg/s (-1.7 rad/s)", {"rate": -1.7}),
     ("physical scaling (package's choice)", {"pipeline": teach.THESIS_PHYSICAL}),
     ("three long pushes, 1.2 s each", {"pushes": ((0.5, 1.2), (2.2, 1.2), (3.9, 1.2))}),
     ("gear breakaway = sliding friction (0.35 N m)", {"params": {"gear_static_friction": 0.35}}),

@@ -64,7 +64,8 @@ def test_window_bad_input_gets_guidance(answer, hint):
 # -- scaling ------------------------------------------------------------------------------------------
 SC = ex04.scaling_exercise()
 F = SC["push_length"] / SC["template_length"]
-SCALED = [F, F * SC["final_position"], F * SC["peak_speed"]]
+V = SC["peak_speed"]
+SCALED = [F, F * SC["final_position"], F * V, V]
 
 
 def test_scaling_agrees_with_the_library_thesis_scaling():
@@ -73,28 +74,35 @@ def test_scaling_agrees_with_the_library_thesis_scaling():
     piece = teach.scale_template(template, SC["push_length"], "thesis")
     assert piece.q[-1] == pytest.approx(SCALED[1], rel=1e-2)
     assert piece.qd.min() == pytest.approx(SCALED[2], rel=1e-9)
+    real = teach.scale_template(template, SC["push_length"], "physical")  # velocity = d/dt position
+    assert real.qd.min() == pytest.approx(SCALED[3], rel=1e-2)
     assert ex04.check_scaled_push(ex04.solve_scaled_push())
 
 
 def test_scaling_rounded_to_three_digits_is_accepted_and_said_so():
-    fb = ex04.check_scaled_push([0.667, -107.0, -140.0])
+    fb = ex04.check_scaled_push([0.667, -107.0, -140.0, -210.0])
     assert fb and "three significant digits" in fb.message
 
 
 def test_scaling_precision_only_is_said_so():
-    fb = ex04.check_scaled_push([0.667, -108.5, -141.5])
+    fb = ex04.check_scaled_push([0.667, -108.5, -141.5, -210.0])
     assert not fb and "only precision" in fb.message
 
 
 @pytest.mark.parametrize("answer, hint", [
-    ([1 / F, SC["final_position"] / F, SC["peak_speed"] / F], "upside down"),
-    ([F, F * SC["final_position"], SC["peak_speed"]], "unscaled"),
-    ([F, SC["final_position"], F * SC["peak_speed"]], "squeezing in time alone"),
-    ([F, SC["final_position"], SC["peak_speed"]], "Only the factor"),
-    ([F, -F * SC["final_position"], -F * SC["peak_speed"]], "sign"),
-    ([100 * F, F * SC["final_position"], F * SC["peak_speed"]], "percent"),
-    ([F, -50.0, -50.0], "The factor is right"),
-    ([0.3, -50.0, -50.0], "numbers are off"),
+    ([1 / F, SC["final_position"] / F, V / F, V], "upside down"),
+    ([F, F * SC["final_position"], V, V], "unscaled"),
+    ([F, SC["final_position"], F * V, V], "squeezing in time alone"),
+    ([F, SC["final_position"], V, V], "Only the factor"),
+    ([F, -F * SC["final_position"], -F * V, -V], "sign"),
+    ([100 * F, F * SC["final_position"], F * V, V], "percent"),
+    ([F, -50.0, -50.0, V], "The factor is right"),
+    ([0.3, -50.0, -50.0, V], "numbers are off"),
+    ([F, F * SC["final_position"], F * V, F * V], "thesis's velocity again"),
+    ([F, F * SC["final_position"], F * V, V / F], "squeezed the time but not the size"),
+    ([F, F * SC["final_position"], F * V, F * F * V], "twice"),
+    ([F, F * SC["final_position"], F * V, -V], "velocity is negative"),
+    ([F, F * SC["final_position"], F * V, -50.0], "peak of its derivative"),
 ])
 def test_scaling_slips_are_named(answer, hint):
     fb = ex04.check_scaled_push(answer)
@@ -102,7 +110,7 @@ def test_scaling_slips_are_named(answer, hint):
 
 
 @pytest.mark.parametrize("answer, hint", [(None, "No answer yet"), ([1, 2], "shape"), ("x", "numbers"),
-                                          ([np.nan, 1, 2], "NaN")])
+                                          ([np.nan, 1, 2, 3], "NaN")])
 def test_scaling_bad_input_gets_guidance(answer, hint):
     fb = ex04.check_scaled_push(answer)
     assert not fb and hint in fb.message

@@ -8,9 +8,11 @@ follow by hand:
    band edge excluded (``<`` for ``<=``), a forgotten upper bound (the settling overshoot counted
    as a push), two runs merged across a one-sample gap, 1-based indices, lengths instead of pairs.
 2. ``scaled_push`` (step 4): for a push shorter than the push data, the scale factor, the scaled
-   push's final position and its peak speed, the thesis's way (:func:`scaling_exercise`). The
-   checker names an inverted factor, a velocity left unscaled (the physically consistent choice,
-   not the thesis's), a position only squeezed in time, a dropped sign, a factor in percent.
+   push's final position and its peak velocity, the thesis's way (:func:`scaling_exercise`), and
+   the peak of the scaled position's real derivative. The checker names an inverted factor, a
+   velocity left unscaled (the real slope, not the thesis's), a position only squeezed in time, a
+   dropped sign, a factor in percent; for the fourth number, the thesis's velocity again, time
+   squeezed without the size, the factor applied twice.
 3. ``accumulated_motion`` (step 5): from the GP query of figure 8 (zero while still, every push
    from zero) back to figure 7's accumulated position (:func:`accumulation_exercise`). The checker
    names ``np.cumsum`` of the query, pushes that restart from zero, a position that drops back to
@@ -165,48 +167,76 @@ def _scaled(ex: dict, factor: float, position: float | None = None, speed: float
 
 
 def check_scaled_push(scaled, exercise: dict | None = None) -> Feedback:
-    """Exercise 2: ``[factor, final position (deg), peak speed (deg/s)]`` of the push, thesis scaling."""
+    """Exercise 2: ``[factor, final position (deg), peak velocity (deg/s), true peak velocity
+    (deg/s)]`` of the push: the first three as the thesis scales them, the fourth the largest slope
+    of the scaled position (its real derivative)."""
     ex = exercise or scaling_exercise()
-    arr, problem = as_numbers("scaled", scaled, (3,))
+    arr, problem = as_numbers("scaled", scaled, (4,))
     if problem is not None:
         return problem
     f = ex["push_length"] / ex["template_length"]
-    reference = _scaled(ex, f)
+    reference = np.append(_scaled(ex, f), ex["peak_speed"])
     verdict = right(arr, reference, f"The thesis multiplies position, velocity and acceleration alike by "
-                                    f"{f:.3f}. Note the speed: a push {f:.0%} as long is predicted "
-                                    f"{f:.0%} as fast, although the thesis assumes every push has the same rate. "
-                                    "Figure 6 below shows this.")
+                                    f"{f:.3f}. But the position it gets, squeezed to {f:.0%} of the time "
+                                    f"and {f:.0%} of the size, keeps its slope: its real peak velocity is "
+                                    "the push data's. The thesis predicts a short push to be slow although "
+                                    "it assumes every push has the same rate. Figure 6 below shows this.")
     if verdict is not None:
         return verdict
+    if close(arr[:3], reference[:3]):
+        return _check_true_speed(arr, reference, ex, f)
+    thesis_part = arr[:3]
     slips = [
         (_scaled(ex, 1 / f), "Your factor is upside down: it is (length of push) / (length of push data), "
                              "so a shorter push gives a factor below 1."),
-        (_scaled(ex, f, speed=1.0), "Your speed is the push data's, unscaled. That is what physics says (a "
-                                    "position squeezed in time and size by one factor keeps its speed: the "
-                                    "package's 'physical' scaling), but the exercise asks for the thesis's "
-                                    "scaling, which multiplies the velocity by the factor too."),
+        (_scaled(ex, f, speed=1.0), "Your third number is the push data's peak, unscaled: that is the "
+                                    "position's real slope (the fourth number), not the thesis's velocity. "
+                                    "The thesis multiplies the velocity curve by the factor too."),
         (_scaled(ex, f, position=1.0), "Your final position is the push data's: squeezing in time alone keeps "
                                        "the end position. The thesis also multiplies the position by the factor."),
         (_scaled(ex, f, position=1.0, speed=1.0), "Only the factor is scaled: the thesis multiplies the "
                                                   "position and the velocity by it too."),
-        (np.abs(reference), "Mind the sign: the push data is negative (a push turns the link counter-clockwise, "
-                            "which the encoder reads as negative), and scaling by a positive factor keeps it."),
+        (np.abs(reference[:3]), "Mind the sign: the push data is negative (a push turns the link counter-"
+                                "clockwise, which the encoder reads as negative), and scaling by a positive "
+                                "factor keeps it."),
         (_scaled(ex, 100 * f, position=f, speed=f), "Give the factor as a fraction (0.5 for half), not in percent."),
     ]
     for target, message in slips:
-        if close(arr, target):
+        if close(thesis_part, target):
             return Feedback(False, message)
-    if close(arr[0], f) and not close(arr[1:], reference[1:]):
-        return nearly_or(arr, reference, f"The factor is right ({f:.3f}); multiply the push data's final "
-                                          "position and its peak speed by it.")
+    if close(arr[0], f):
+        return nearly_or(arr, reference, f"The factor is right ({f:.3f}); the thesis multiplies the push data's "
+                                          "final position and its peak velocity by it.")
     return nearly_or(arr, reference, "The numbers are off. The factor is push_length / template_length; the "
-                                      "thesis multiplies the final position and the peak speed by it.")
+                                      "thesis multiplies the final position and the peak velocity by it.")
+
+
+def _check_true_speed(arr, reference, ex: dict, f: float) -> Feedback:
+    """Exercise 2 when the thesis's three numbers are right and the fourth (the real slope) is not."""
+    v = ex["peak_speed"]
+    slips = [
+        (f * v, "Your fourth number is the thesis's velocity again. Differentiate the scaled position "
+                "instead: f q(t/f) has the derivative q'(t/f), since the chain rule's 1/f cancels the f."),
+        (v / f, "You squeezed the time but not the size. The thesis's position is also multiplied by f, so "
+                "its slope is (f dq) / (f dt): the factor cancels."),
+        (f * f * v, "You multiplied by the factor twice. Write the scaled position as f q(t/f) and "
+                    "differentiate it with the chain rule."),
+        (-v, "Mind the sign: the push turns the link counter-clockwise, so its velocity is negative."),
+    ]
+    for target, message in slips:
+        if close(arr[3], target):
+            return Feedback(False, message)
+    return nearly_or(arr, reference, "The thesis's three numbers are right. For the fourth, the scaled position "
+                                      f"is f q(t/f) with f = {f:.3f} (q the push data): what is the peak of its "
+                                      "derivative?")
 
 
 def solve_scaled_push():
     ex = scaling_exercise()
     factor = ex["push_length"] / ex["template_length"]
-    return [factor, factor * ex["final_position"], factor * ex["peak_speed"]]
+    thesis = [factor, factor * ex["final_position"], factor * ex["peak_speed"]]
+    real_slope = ex["peak_speed"]  # d/dt [f q(t/f)] = q'(t/f): the factor cancels
+    return thesis + [real_slope]
 
 
 # -- exercise 3: accumulation --------------------------------------------------------------------
@@ -290,9 +320,9 @@ register(Exercise(
                "my_windows = [(2, 7), (9, 10), (15, 18)]"),
     slip_message="inclusive"))
 register(Exercise(
-    "scaled_push", NOTEBOOK, "scaled", 2, "the scale factor, final position and peak speed of a short push",
+    "scaled_push", NOTEBOOK, "scaled", 2, "the scale factor, final position and peak speeds of a short push",
     check_scaled_push, solve_scaled_push,
-    slip_code="scaled = [510 / 340, 510 / 340 * -160.0, 510 / 340 * -210.0]",
+    slip_code="scaled = [510 / 340, 510 / 340 * -160.0, 510 / 340 * -210.0, -210.0]",
     slip_message="upside down"))
 register(Exercise(
     "accumulated_motion", NOTEBOOK, "accumulated", 2, "figure 7's accumulated position from figure 8's query",

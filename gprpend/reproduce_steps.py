@@ -133,8 +133,9 @@ def teach_by_push(ctx) -> None:
               "Per push, thesis pipeline: scale factor, the link's rate, how far each position moved, and "
               "the GP's peak volts (the twin's breakaway is about 0.40 V).")
     ctx.table("table1_sensitivity", study.table1_sensitivity(seed=ctx.seed),
-              "What moves each column of Table 1 (thesis pipeline): the hand's rate moves desired vs "
-              "predicted, the scaling, the GP and the gear's friction move predicted vs achieved.")
+              "What moves each column of Table 1 (thesis pipeline): the link's pace in the pushes moves "
+              "desired vs predicted (and desired vs achieved); the scaling and the teaching GP's fit move "
+              "predicted vs achieved more than any change to the twin's friction or mass.")
     best = min(outcomes[1:], key=lambda o: o.table.rms[0])
     for name, outcome in (("table1_thesis", thesis), ("table1_improved", best)):
         ctx.table(name, outcome.table.as_table(),

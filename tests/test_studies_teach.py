@@ -75,7 +75,7 @@ def test_sensitivity_study_isolates_what_moves_each_column():
     table = study.table1_sensitivity(variants=variants)
     rows = {r["variant"]: r for r in table.records()}
     base, fast, physical = (rows[v[0]] for v in variants)
-    # the hand's rate moves desired vs predicted only: the query depends on the windows, not the rate
+    # the hand's rate moves desired vs predicted, not predicted vs achieved: the query depends on the windows
     assert fast["desired vs predicted (%)"] > 2 * base["desired vs predicted (%)"]
     assert fast["predicted vs achieved (%)"] == pytest.approx(base["predicted vs achieved (%)"], abs=0.5)
     # the scaling moves predicted vs achieved only

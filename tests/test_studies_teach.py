@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from gprpend import teach
+from gprpend.plants.twin import RigTwin
 from gprpend.plants.twin_params import TwinParameters
 from gprpend.studies import teach as study
 
@@ -70,11 +71,11 @@ def test_template_rate_is_final_position_over_duration(outcome):
 
 
 def test_sensitivity_study_isolates_what_moves_each_column():
-    variants = [v for v in study.SENSITIVITY if v[0].startswith(("twin defaults", "hand at 97", "physical"))]
+    variants = [v for v in study.SENSITIVITY if v[0].startswith(("twin defaults", "hand at -97", "physical"))]
     table = study.table1_sensitivity(variants=variants)
     rows = {r["variant"]: r for r in table.records()}
     base, fast, physical = (rows[v[0]] for v in variants)
-    # the hand's rate moves desired vs predicted only: the query depends on the windows, not the rate
+    # the hand's rate moves desired vs predicted, not predicted vs achieved: the query depends on the windows
     assert fast["desired vs predicted (%)"] > 2 * base["desired vs predicted (%)"]
     assert fast["predicted vs achieved (%)"] == pytest.approx(base["predicted vs achieved (%)"], abs=0.5)
     # the scaling moves predicted vs achieved only
@@ -82,3 +83,32 @@ def test_sensitivity_study_isolates_what_moves_each_column():
     assert physical["desired vs predicted (%)"] == pytest.approx(base["desired vs predicted (%)"], abs=0.5)
     thesis = rows["the thesis (its rig, its definition)"]
     assert (thesis["desired vs achieved (%)"], thesis["desired vs predicted (%)"]) == (18.2, 3.7)
+
+
+def test_sensitivity_rows_that_share_the_twin_share_its_session():
+    variants = [v for v in study.SENSITIVITY if v[0].startswith(("twin defaults", "physical"))]
+    base, physical = study.table1_sensitivity(variants=variants).records()[:2]
+    # the same teaching session (same noise): only the scaling differs between the two rows
+    assert physical["final desired (deg)"] == base["final desired (deg)"]
+    assert physical["link's rate in pushes (deg/s)"] == base["link's rate in pushes (deg/s)"]
+    assert physical["desired vs predicted (%)"] != base["desired vs predicted (%)"]
+
+
+def test_fsr_check_says_whether_one_push_lands_in_the_band():
+    twin = RigTwin(seed=0)
+    push = study.scripted_session(twin, study.ONE_PUSH, duration=3.0)
+    assert "The band fits this sensor" in study.fsr_check(push)
+    missed = study.fsr_check(push, band=(4.50, 4.60))
+    assert "outside the band 4.50-4.60 V" in missed and "FSR_BAND = (4.89, 4.94)" in missed
+    quiet = study.scripted_session(twin, (), duration=2.0)
+    assert study.fsr_check(quiet).startswith("No push seen")
+    assert all(len(line) <= 100 for line in study.fsr_check(push, band=(4.5, 4.6)).splitlines())
+
+
+def test_wait_for_operator_waits_only_on_the_real_rig(monkeypatch, capsys):
+    asked = []
+    monkeypatch.setattr("builtins.input", lambda prompt: asked.append(prompt) or "")
+    study.wait_for_operator("simulated", "Link at rest.")
+    assert asked == [] and "Link at rest. (simulated: no wait)" in capsys.readouterr().out
+    study.wait_for_operator("live", "Link at rest.")
+    assert asked == ["Link at rest. Press Enter to go on. "]

@@ -464,12 +464,13 @@ class TrackingMetrics:
 
     ``errors`` (:class:`~gprpend.metrics.TrackingErrors`: RMS, max and signed final position error,
     rad), ``effort`` (RMS command, command units), ``saturation_time`` (s spent at the command
-    limit; 0 when no limit is given).
+    limit; 0 when no limit is given), ``peak_command`` (largest |command|, command units).
     """
 
     errors: TrackingErrors
     effort: float
     saturation_time: float
+    peak_command: float = float("nan")
 
 
 def tracking_error(recording: Recording, desired: Motion) -> np.ndarray:
@@ -496,7 +497,8 @@ def tracking_metrics(recording: Recording, desired: Motion, limit: float | None 
         limit = positive("limit", limit)
         saturated = float(np.count_nonzero(np.abs(cmd) >= limit * (1 - 1e-9)) / recording.sample_rate)
     errors = TrackingErrors.between(desired.q[:n], recording.angle[:n])
-    return TrackingMetrics(errors, effort=float(np.sqrt(np.mean(cmd**2))), saturation_time=saturated)
+    return TrackingMetrics(errors, effort=float(np.sqrt(np.mean(cmd**2))), saturation_time=saturated,
+                           peak_command=float(np.max(np.abs(cmd))))
 
 
 def run_strategy(plant, desired: Motion, strategy: str, gains: PDGains | None = None,
@@ -550,3 +552,84 @@ def compare_strategies(plant, desired: Motion, gains: PDGains, feedforward, limi
         rec = run_strategy(plant, desired, name, gains=gains, feedforward=feedforward, limit=limit, reset=reset)
         results[name] = (rec, tracking_metrics(rec, desired, limit=limit))
     return results
+
+
+# -- one strategy on the live rig ------------------------------------------------------------------
+START_TOLERANCE_DEG = 3.0
+"""deg: how far from its reference's start the link may be when a live run begins. A PD sees the
+whole offset as error from the first sample: a link that coasted one turn is 6.3 rad off, and
+``kp e`` with the twin's kp of about 10 V/rad is some 64 V, clamped to the rig's ``max_volts``."""
+
+
+class NotAtStart(RuntimeError):
+    """A live run was refused before anything moved: the link is not where the run's reference starts."""
+
+
+def check_start(rig, start: float, tolerance_deg: float = START_TOLERANCE_DEG) -> float:
+    """Refuse a live run unless the link is within ``tolerance_deg`` of ``start`` (rad); return the angle (rad).
+
+    Reads the rig's current angle (``rig.angle``, rad, from the encoder: the live rig cannot move
+    the link or set its state) and raises :class:`NotAtStart`, with the angle, the start and what
+    to do, when the two are further apart than the tolerance. Nothing is sent to the drive.
+    """
+    start = finite("start", start)
+    tolerance = math.radians(positive("tolerance_deg", tolerance_deg))
+    if not hasattr(rig, "angle"):
+        raise TypeError(f"rig must have an angle (a LiveRig), got {type(rig).__name__}")
+    angle = float(rig.angle)
+    if abs(angle - start) > tolerance:
+        off = math.degrees(angle - start)
+        turns = f" ({off / 360:+.2f} turns: a full turn is not 0 to the PD)" if abs(off) >= 180 else ""
+        raise NotAtStart(
+            f"run refused: the link is at {math.degrees(angle):+.1f} deg ({angle:+.3f} rad), the run's "
+            f"reference starts at {math.degrees(start):+.1f} deg, {off:+.1f} deg away{turns}; at most "
+            f"{tolerance_deg:g} deg is allowed. Disable the drive, turn the link by hand to "
+            f"{math.degrees(start):+.1f} deg (print(rig.angle) reads it, in rad), enable the drive and "
+            f"run the cell again.")
+    return angle
+
+
+def run_live(rig, desired: Motion, strategy: str, gains: PDGains | None = None, feedforward=None,
+             tolerance_deg: float = START_TOLERANCE_DEG) -> tuple[Recording, TrackingMetrics]:
+    """One of :data:`STRATEGIES` on the live rig: :func:`check_start`, then :func:`run_strategy`.
+
+    The run starts where the link is (``reset=False``) and its command limit is the rig's own
+    clamp, ``rig.limits.max_volts`` (V), so ``saturation_time`` counts against the clamp that
+    really acts. A :class:`~gprpend.plants.daq.RigTripped` (a soft limit, the speed trip) is caught:
+    the result holds the samples up to the trip, and ``recording.metadata["trip"]`` says why (AO0
+    is at 0 V, and the link may have coasted on). Returns ``(Recording, TrackingMetrics)``, as
+    :func:`compare_strategies` does for each strategy.
+    """
+    from gprpend.plants.daq import RigTripped
+
+    if strategy not in STRATEGIES:
+        raise ValueError(f"strategy must be one of {STRATEGIES}, got {strategy!r}")
+    if not isinstance(desired, Motion):
+        raise TypeError(f"desired must be a Motion, got {type(desired).__name__}")
+    check_start(rig, float(desired.q[0]), tolerance_deg)
+    limit = float(rig.limits.max_volts)
+    try:
+        rec = run_strategy(rig, desired, strategy, gains=gains, feedforward=feedforward, limit=limit,
+                           reset=False)
+    except RigTripped as trip:
+        rec = trip.recording
+    return rec, tracking_metrics(rec, desired, limit=limit)
+
+
+def turn_back_by_hand(rig, angle: float = 0.0) -> bool:
+    """On a rehearsal only: the operator's hand turning the link back to ``angle`` rad, at rest.
+
+    On a :class:`~gprpend.plants.daq.LiveRig` opened on a
+    :class:`~gprpend.plants.simulated_daq.SimulatedDevice`, puts the simulated link at ``angle``
+    (rad, in the rig's frame; the encoder counts the move) and returns True. On anything else it
+    does nothing and returns False: on the real rig your hand does this, with the drive disabled.
+    """
+    from gprpend.plants.simulated_daq import SimulatedDevice
+
+    angle = finite("angle", angle)
+    device = getattr(rig, "_nx", None)  # the nidaqmx module the LiveRig was opened with
+    if not isinstance(device, SimulatedDevice):
+        return False
+    twin = device.physics.twin
+    twin.reset(twin.angle + rig.config.encoder_sign * (angle - rig.angle))
+    return True

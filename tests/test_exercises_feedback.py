@@ -60,17 +60,24 @@ def test_pd_gains_other_wrong_answers_and_bad_input():
 
 
 def test_drift_growth():
-    assert ex.check_drift_growth("quadratically") and ex.check_drift_growth(" Quadratic ")
-    assert ex.check_drift_growth("t^2")
-    assert ex.solve_drift_growth() == "quadratically" and exercises.grade("drift_growth", "quadratic") == 1
-    for wrong, words in (("linearly", "keeps accelerating the link"), ("bounded", "feedback"),
-                         ("exponentially", "unstable pole")):
+    assert ex.check_drift_growth(("quadratically", "linearly"))
+    assert ex.check_drift_growth([" Quadratic ", "t"]) and ex.check_drift_growth(("t^2", "linear"))
+    assert ex.solve_drift_growth() == ("quadratically", "linearly")
+    assert exercises.grade("drift_growth", ("quadratic", "linear")) == 1
+    for wrong, words in ((("linearly", "linearly"), "keeps accelerating the link"),
+                         (("bounded", "linearly"), "feedback"),
+                         (("exponentially", "linearly"), "unstable pole"),
+                         (("quadratically", "quadratically"), "what did the pulse leave behind"),
+                         (("quadratically", "bounded"), "nothing brakes the velocity"),
+                         (("quadratically", "exponentially"), "no unstable pole"),
+                         (("linearly", "quadratically"), "swapped")):
         verdict = ex.check_drift_growth(wrong)
-        assert not verdict and words in verdict.message
+        assert not verdict and words in verdict.message, wrong
         assert exercises.grade("drift_growth", wrong) == 0
     assert "No answer yet" in ex.check_drift_growth(None).message
-    assert "should be a word" in ex.check_drift_growth(2).message
-    assert "not one of the choices" in ex.check_drift_growth("cubic").message
+    assert "two words" in ex.check_drift_growth("quadratically").message
+    assert "two words" in ex.check_drift_growth(2).message
+    assert "(b) 'cubic' is not one of the choices" in ex.check_drift_growth(("quadratically", "cubic")).message
 
 
 def test_drift_error():

@@ -463,3 +463,66 @@ def test_verdict_gap_and_before_each_on_the_twin():
                               volts["two-step"], before_each="pause")
     with pytest.raises(TypeError, match="motions"):
         fbs.gp_feedforward(cal, {"bad": [0.0, 1.0]})
+
+
+# -- live runs: the start check, on the simulated device -----------------------------------------
+def _simulated_rig(**limits):
+    from gprpend.plants.daq import LiveRig, SafetyLimits
+    from gprpend.plants.simulated_daq import SimulatedDevice
+
+    device = SimulatedDevice(RigTwin(seed=0), speed=float("inf"))
+    return device, LiveRig(limits=SafetyLimits(**limits), nidaqmx_module=device)
+
+
+def _two_step_from(start, sample_rate=500.0):
+    return steps([start + 0.4, start + 0.8], [0.8, 0.8], sample_rate, q_start=start, holds=[0.3, 0.3])
+
+
+def test_check_start_refuses_a_link_away_from_the_start_and_prints_its_angle():
+    device, rig = _simulated_rig()
+    with rig:
+        device.physics.twin.reset(0.5)  # a hand turned the link 0.5 rad (28.6 deg)
+        with pytest.raises(fb.NotAtStart, match=r"link is at \+28\.6 deg \(\+0\.500 rad\).*starts at \+0\.0 deg"):
+            fb.check_start(rig, 0.0)
+        device.physics.twin.reset(2 * np.pi)  # coasted a full turn: the reading says so, and 360 is not 0
+        with pytest.raises(fb.NotAtStart, match=r"\+360\.0 deg away \(\+1\.00 turns"):
+            fb.check_start(rig, 0.0)
+        device.physics.twin.reset(np.radians(2.0))  # within the default few degrees
+        assert fb.check_start(rig, 0.0) == pytest.approx(np.radians(2.0), abs=1e-3)
+        with pytest.raises(fb.NotAtStart):
+            fb.check_start(rig, 0.0, tolerance_deg=1.0)
+        assert all(volts == 0.0 for _, volts in device.ao_history)  # nothing but 0 V was sent to the drive
+
+
+def test_run_live_refuses_before_anything_moves_and_runs_from_the_start():
+    device, rig = _simulated_rig(max_volts=3.0)
+    gains = fb.design_pd(fb.twin_linear(TwinParameters()), 20.0)
+    with rig:
+        desired = _two_step_from(0.0)
+        device.physics.twin.reset(-0.3)
+        with pytest.raises(fb.NotAtStart, match="-17.2 deg"):
+            fb.run_live(rig, desired, "PD alone", gains)
+        assert all(volts == 0.0 for _, volts in device.ao_history)  # refused: AO0 never left 0 V
+        assert fb.turn_back_by_hand(rig, 0.0) and abs(rig.angle) < 1e-3
+        rec, metrics = fb.run_live(rig, desired, "PD alone", gains)
+        assert len(rec) == len(desired) and rec.metadata.get("trip") is None
+        assert np.degrees(metrics.errors.rms) < 5 and abs(rec.angle[-1] - 0.8) < 0.1
+        assert np.max(np.abs(rec.command)) <= 3.0  # the rig's own clamp is the strategies' limit
+
+
+def test_run_live_counts_saturation_against_the_rigs_clamp_and_reports_a_trip():
+    device, rig = _simulated_rig(max_volts=1.0, min_angle=-1.0, max_angle=1.0)
+    with rig:
+        desired = _two_step_from(0.0)
+        push = np.full(len(desired), 2.0)  # a feedforward far past the 1 V clamp: it runs off
+        rec, metrics = fb.run_live(rig, desired, "GP feedforward", feedforward=push)
+        assert "soft position limit" in rec.metadata["trip"] and len(rec) < len(desired)
+        assert metrics.saturation_time > 0  # counted against 1 V, the clamp that acted
+        assert device.ao_volts == 0.0
+        with pytest.raises(fb.NotAtStart):  # coasted beyond the start: the next run is refused
+            fb.run_live(rig, desired, "PD alone", fb.design_pd(fb.twin_linear(TwinParameters()), 20.0))
+
+
+def test_turn_back_by_hand_does_nothing_off_the_simulated_device():
+    twin = RigTwin(seed=0)
+    assert fb.turn_back_by_hand(twin, 0.0) is False

@@ -23,6 +23,18 @@ def test_bias_drift_grows_quadratically_as_the_formula_says():
         fbs.bias_drift(-1.0, 0.01, [1.0])
 
 
+def test_a_short_pulse_drifts_linearly_and_the_side_by_side_rows_show_it():
+    rows = fbs.bias_drift(0.25, 0.02, [1.0, 2.0, 4.0], pulse=0.5)
+    for row in rows:  # the velocity the pulse left, dT p / J = 0.04 rad/s, for t - p/2 seconds
+        assert row["simulated error (rad)"] == pytest.approx(row["bias p (t - p / 2) / J (rad)"], rel=2e-2)
+    with pytest.raises(ValueError, match="pulse"):
+        fbs.bias_drift(0.25, 0.02, [0.2, 1.0], pulse=0.5)
+    side = fbs.drift_growth_rows(0.25, 0.02, 0.5, [1.0, 2.0, 3.0, 4.0])
+    assert np.isnan(side[0]["bias: added (rad)"]) and np.isnan(side[0]["pulse: added (rad)"])
+    assert [r["pulse: added (rad)"] for r in side[1:]] == pytest.approx([0.04] * 3, rel=2e-2)
+    assert [r["bias: added (rad)"] for r in side[1:]] == pytest.approx([0.12, 0.20, 0.28], rel=2e-2)
+
+
 def test_pd_zero_explains_the_overshoot():
     lin = fb.twin_linear(TwinParameters())
     gains = fb.design_pd(lin, 20.0)

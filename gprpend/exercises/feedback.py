@@ -5,7 +5,8 @@
    :func:`gprpend.feedback.design_pd`. The checker names the usual slips: K or J forgotten, kd
    without the friction term b, w where w^2 belongs, the 2 of ``2 zeta w`` dropped, kp and kd swapped.
 2. ``drift_growth``: a prediction, before the run: how does feedforward's error grow on a double
-   integrator when its torque carries a constant bias? (quadratically.)
+   integrator (a) when its torque carries a constant bias, (b) after a torque error that lasted
+   only a moment? (quadratically, linearly.)
 3. ``drift_error``: the number: that error after a given time, ``bias t^2 / (2 J)``.
 """
 
@@ -119,31 +120,53 @@ _ALIASES = {"bounded": "bounded", "constant": "bounded", "stays bounded": "bound
             "exponential": "exponentially", "exponentially": "exponentially"}
 
 
-def check_drift_growth(value) -> Feedback:
-    """Exercise 2: with a constant torque bias (and nothing else wrong), feedforward's angle error on
-    ``J q'' = u`` grows quadratically in time."""
-    if value is None:
-        return Feedback(False, f"No answer yet: set growth to one of {', '.join(map(repr, GROWTHS))}.")
+def _growth_word(value):
     if not isinstance(value, str):
-        return Feedback(False, f"growth should be a word, one of {', '.join(map(repr, GROWTHS))}; "
-                               f"got {type(value).__name__}.")
-    answer = _ALIASES.get(value.strip().lower())
-    if answer is None:
-        return Feedback(False, f"{value!r} is not one of the choices: {', '.join(map(repr, GROWTHS))}.")
-    if answer == "quadratically":
-        return Feedback(True, "A constant bias dT is a constant acceleration error dT / J; integrated once it "
-                              "is a velocity error dT t / J, twice an angle error dT t^2 / (2 J). Double the time, "
-                              "four times the error. (Linear growth is what a *leftover velocity* gives, as after "
-                              "a move played with the wrong inertia.)")
+        return None
+    return _ALIASES.get(value.strip().lower())
+
+
+def check_drift_growth(value) -> Feedback:
+    """Exercise 2: on ``J q'' = u``, feedforward's angle error grows (a) quadratically under a
+    constant torque bias, (b) linearly after a torque error that lasted only a moment (it leaves a
+    velocity error, which nothing brakes)."""
+    choices = ", ".join(map(repr, GROWTHS))
+    if value is None:
+        return Feedback(False, f"No answer yet: set growth = (a, b), each one of {choices}.")
+    if isinstance(value, str) or not hasattr(value, "__len__") or len(value) != 2:
+        return Feedback(False, f"growth should be two words, (a, b): one for the constant bias, one for "
+                               f"the short pulse, each one of {choices}.")
+    words = [_growth_word(item) for item in value]
+    for case, item, word in zip("ab", value, words):
+        if word is None:
+            return Feedback(False, f"({case}) {item!r} is not one of the choices: {choices}.")
+    a, b = words
+    if (a, b) == ("quadratically", "linearly"):
+        return Feedback(True, "(a) A constant bias dT is a constant acceleration error dT / J: integrated once a "
+                              "velocity error dT t / J, twice an angle error dT t^2 / (2 J). (b) The pulse's "
+                              "acceleration error stops with it, but the velocity error dT p / J it left stays, "
+                              "and a constant velocity error adds the same angle every second.")
+    if (a, b) == ("linearly", "quadratically"):
+        return Feedback(False, "You swapped the two cases: which one keeps accelerating the link?")
+    if a != "quadratically":
+        messages = {
+            "linearly": "(a) Linear growth is what a leftover *velocity* gives. A constant torque bias keeps "
+                        "accelerating the link: the error is its integral twice over.",
+            "bounded": "(a) Bounded is what feedback gives (about dT / kp). Feedforward alone never looks at the "
+                       "angle, and nothing in J q'' = u pulls the link back: no spring, no friction.",
+            "exponentially": "(a) Exponential growth needs an unstable pole; J q'' = u has its two poles at s = 0, "
+                             "which integrate but do not amplify. Integrate the constant acceleration dT / J twice.",
+        }
+        return Feedback(False, messages[a])
     messages = {
-        "linearly": "Linear growth is what a leftover *velocity* gives. A constant torque bias keeps "
-                    "accelerating the link: the error is its integral twice over.",
-        "bounded": "That is what feedback gives (about dT / kp). Feedforward alone never looks at the angle, "
-                   "and nothing in J q'' = u pulls the link back: no spring, no friction.",
-        "exponentially": "Exponential growth needs an unstable pole; J q'' = u has its two poles at s = 0, "
-                         "which integrate but do not amplify. Integrate the constant acceleration dT / J twice.",
+        "quadratically": "(a) is right. (b) After the pulse the torque is exact, so the acceleration error is "
+                         "zero from then on: what did the pulse leave behind, and what does that do to the angle?",
+        "bounded": "(a) is right. (b) The torque is exact after the pulse, but nothing brakes the velocity the "
+                   "pulse gave the link: no spring, no friction, no feedback.",
+        "exponentially": "(a) is right. (b) J q'' = u has no unstable pole; after the pulse the acceleration error "
+                         "is zero: what is left is the velocity it gave the link.",
     }
-    return Feedback(False, messages[answer])
+    return Feedback(False, messages[b])
 
 
 def drift_exercise() -> dict:
@@ -179,7 +202,7 @@ def check_drift_error(value, exercise: dict | None = None) -> Feedback:
 
 
 def solve_drift_growth():
-    return "quadratically"
+    return ("quadratically", "linearly")
 
 
 def solve_drift_error():
@@ -195,10 +218,11 @@ register(Exercise(
                "pd_answer = (p['J'] * p['w'] ** 2 / p['K'], 2 * p['zeta'] * p['w'] * p['J'] / p['K'])"),
     slip_message="without the b term"))
 register(Exercise(
-    "drift_growth", NOTEBOOK, "growth", 1, "predict how feedforward's error grows under a constant torque bias",
+    "drift_growth", NOTEBOOK, "growth", 1,
+    "predict how feedforward's error grows after a constant torque bias and after a short pulse",
     check_drift_growth, solve_drift_growth,
-    slip_code='growth = "linearly"',
-    slip_message="keeps accelerating the link"))
+    slip_code='growth = ("quadratically", "quadratically")',
+    slip_message="what did the pulse leave behind"))
 register(Exercise(
     "drift_error", NOTEBOOK, "drift_answer", 2, "the angle error after t seconds of a constant torque bias",
     check_drift_error, solve_drift_error,

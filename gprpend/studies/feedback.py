@@ -36,16 +36,31 @@ PLANT_CHANGES = {
 """The plant changes of the robustness study, as factors for :func:`changed_twin_parameters`."""
 
 
-def metrics_row(metrics) -> dict:
-    """One :class:`~gprpend.feedback.TrackingMetrics` as a table row with display labels (degrees)."""
+def metrics_row(metrics, unit: str = "V") -> dict:
+    """One :class:`~gprpend.feedback.TrackingMetrics` as a table row with display labels: errors
+    in degrees (achieved - desired), the command's RMS and peak in ``unit`` (the plant's command
+    unit: "V" on the rig, "N m" on the pendulum), and the seconds spent at the command limit."""
     e = metrics.errors.in_degrees()
     return {"RMS error (deg)": e.rms, "max error (deg)": e.max, "final error (deg)": e.final,
-            "effort (RMS)": metrics.effort, "saturated (s)": metrics.saturation_time}
+            f"effort, RMS ({unit})": metrics.effort, f"peak |command| ({unit})": metrics.peak_command,
+            "saturated (s)": metrics.saturation_time}
 
 
-def metric_rows(results: dict, **labels) -> list[dict]:
-    """Table rows from :func:`compare_strategies` results: ``labels`` first, then strategy and metrics."""
-    return [{**labels, "strategy": name, **metrics_row(metrics)} for name, (_rec, metrics) in results.items()]
+def metric_rows(results: dict, unit: str = "V", **labels) -> list[dict]:
+    """Table rows from :func:`compare_strategies` results: ``labels`` first, then strategy and
+    metrics (:func:`metrics_row`, commands in ``unit``)."""
+    return [{**labels, "strategy": name, **metrics_row(metrics, unit)} for name, (_rec, metrics) in results.items()]
+
+
+def live_rows(results: dict, **labels) -> list[dict]:
+    """:func:`metric_rows` of live runs (:func:`gprpend.feedback.run_live` results, volts) with one
+    more column, "stopped by": the safety trip that ended a run early (its reason up to the first
+    colon, and when), or "-" for a run that played to its end."""
+    rows = metric_rows(results, **labels)
+    for row, (rec, _metrics) in zip(rows, results.values()):
+        trip = rec.metadata.get("trip")
+        row["stopped by"] = "-" if not trip else f"{str(trip).split(':')[0]} at {rec.t[-1]:.2f} s"
+    return rows
 
 
 def robustness_study(make_plant, desired: Motion, gains: PDGains, feedforward, changes: dict | None = None,
@@ -311,7 +326,7 @@ def pendulum_reversal_rows(seed=0, bandwidth: float = 6.0, hold: float = 2.0) ->
     """:func:`pendulum_reversal` as table rows (plant, motion, GP, strategy, metrics)."""
     rows = []
     for label, (_desired, _ff, results) in pendulum_reversal(seed, bandwidth, hold).items():
-        rows += metric_rows(results, plant="pendulum", motion="reversal", GP=label)
+        rows += metric_rows(results, unit="N m", plant="pendulum", motion="reversal", GP=label)
     return rows
 
 
@@ -358,14 +373,18 @@ def report(seed=0) -> str:
     return "\n\n".join(f"## {title}\n\n{Table.from_records(rows, digits=3).to_markdown()}" for title, rows in parts)
 
 
-def bias_drift(inertia: float, bias: float, times, sample_rate: float = 100.0) -> list[dict]:
-    """How far a double integrator ``J q'' = u`` drifts when its feedforward carries a constant
-    torque ``bias`` (N m) and nothing else is wrong: simulated (the pendulum of proof of concept
-    1, no gravity, no noise, started at rest) against ``bias t^2 / (2 J)``.
+def bias_drift(inertia: float, bias: float, times, sample_rate: float = 100.0,
+               pulse: float | None = None) -> list[dict]:
+    """How far a double integrator ``J q'' = u`` drifts when its feedforward carries a torque error
+    and nothing else is wrong: simulated (the pendulum of proof of concept 1, no gravity, no noise,
+    started at rest) against the formula.
 
-    ``inertia`` J = m L^2 (kg m^2); ``times`` (s) where to read the error. One row per time: the
-    simulated and the formula's error (rad) and their ratio to the error at the first time (a
-    quadratic growth gives ``(t / t0)^2``).
+    ``inertia`` J = m L^2 (kg m^2); ``bias`` dT (N m); ``times`` (s) where to read the error. With
+    ``pulse`` None the error is a constant bias, and the formula ``dT t^2 / (2 J)``; with ``pulse``
+    p (s) it acts only for the first p s and the torque is exact after it: the link keeps the
+    velocity ``dT p / J`` it was given, and the formula is ``dT p (t - p / 2) / J`` for t >= p. One
+    row per time: the simulated and the formula's error (rad) and their ratio to the error at the
+    first time (a quadratic growth gives ``(t / t0)^2``, a linear one about ``t / t0``).
     """
     from gprpend.plants.pendulum import Pendulum
 
@@ -375,18 +394,43 @@ def bias_drift(inertia: float, bias: float, times, sample_rate: float = 100.0) -
     if np.any(times <= 0):
         raise ValueError(f"times must be > 0 s, got {times}")
     fs = positive("sample_rate", sample_rate)
+    if pulse is not None:
+        pulse = positive("pulse", pulse)
+        if np.any(times < pulse):
+            raise ValueError(f"times must be >= pulse ({pulse} s) to read the drift after it, got {times}")
     n = int(np.ceil(times.max() * fs)) + 2
+    command = np.full(n, bias)
+    if pulse is not None:
+        command[int(round(pulse * fs)):] = 0.0
     plant = Pendulum(mass=inertia, length=1.0, sample_rate=fs)          # m L^2 = inertia
     plant.reset(0.0, 0.0)
-    rec = plant.run(np.full(n, bias))
+    rec = plant.run(command)
+    label = "bias t^2 / (2 J) (rad)" if pulse is None else "bias p (t - p / 2) / J (rad)"
     rows = []
     for t in times:
         simulated = float(np.interp(t, rec.t - rec.t[0], rec.angle))
-        rows.append({"t (s)": float(t), "simulated error (rad)": simulated,
-                     "bias t^2 / (2 J) (rad)": float(bias * t**2 / (2 * inertia))})
+        formula = bias * t**2 / (2 * inertia) if pulse is None else bias * pulse * (t - pulse / 2) / inertia
+        rows.append({"t (s)": float(t), "simulated error (rad)": simulated, label: float(formula)})
     first = rows[0]["simulated error (rad)"]
     for row in rows:
         row["growth since the first time"] = row["simulated error (rad)"] / first if first else float("nan")
+    return rows
+
+
+def drift_growth_rows(inertia: float, bias: float, pulse: float, times) -> list[dict]:
+    """:func:`bias_drift` for a constant bias and for the same bias lasting only ``pulse`` s, side
+    by side: one row per time (s), each case's simulated error (rad, "bias: ..." and "pulse: ...")
+    and how much it was added since the row before ("added", rad; NaN in the first row). With times one second apart, a constant growth per
+    row is a linear drift, a growing one a faster drift."""
+    steady = bias_drift(inertia, bias, times)
+    short = bias_drift(inertia, bias, times, pulse=pulse)
+    rows, before = [], None
+    for a, b in zip(steady, short):
+        now = (a["simulated error (rad)"], b["simulated error (rad)"])
+        grew = (float("nan"),) * 2 if before is None else (now[0] - before[0], now[1] - before[1])
+        rows.append({"t (s)": a["t (s)"], "bias: error (rad)": now[0], "bias: added (rad)": grew[0],
+                     "pulse: error (rad)": now[1], "pulse: added (rad)": grew[1]})
+        before = now
     return rows
 
 

@@ -83,11 +83,13 @@ def test_every_figure_shows_under_the_agg_backend(path, monkeypatch):
     assert result["png_outputs"] > 0, f"{path.name}: {result['figures']} figures but no image in the outputs"
 
 
-SIMULATED_DEVICE_NOTEBOOKS = ["04_teach_by_push"]
-"""Notebooks whose live-rig path runs top to bottom on the simulated NI device today. Notebooks 03
-and 05 do not yet: 03 plays a dozen open-loop test motions in a row, whose drift carries the live
-link past its soft limits (the rig trips and refuses the next run, as it must), and 05 waits for
-the operator with input() before each live run."""
+SIMULATED_DEVICE_NOTEBOOKS = [
+    "04_teach_by_push",
+    "05_gpr_vs_pd",
+]
+"""Notebooks whose live-rig path runs top to bottom on the simulated NI device. Notebook 05 runs one
+live run per cell, each refused unless the link is at the run's start; on the simulated device a
+line in each cell turns the simulated link back, as the instructor's hand does on the real rig."""
 
 
 @pytest.mark.notebook

@@ -72,6 +72,7 @@ def robustness_study(make_plant, desired: Motion, gains: PDGains, feedforward, c
     ``desired`` and is *not* retrained for the first pass. ``retrain(plant)``, if given, returns a
     new feedforward for ``desired`` from a GP refitted on a short recording of the changed plant;
     those rows are marked ``GP = "retrained"`` (PD alone does not use the GP and is not repeated).
+    The nominal plant is retrained too: its rows tell what the short recording changes by itself.
     Returns rows of dicts (plant, GP, strategy, metrics) ready for :meth:`gprpend.tables.Table.from_records`.
     """
     if not callable(make_plant):
@@ -86,7 +87,7 @@ def robustness_study(make_plant, desired: Motion, gains: PDGains, feedforward, c
         plant = make_plant(**factors)
         results = compare_strategies(plant, desired, gains, feedforward, limit=limit)
         rows += metric_rows(results, plant=change, GP="nominal")
-        if retrain is not None and factors:
+        if retrain is not None:  # the nominal plant too: what the short recording alone changes
             new_ff = retrain(plant)
             for name in STRATEGIES[1:]:
                 rec = run_strategy(plant, desired, name, gains=gains, feedforward=new_ff, limit=limit)
@@ -320,6 +321,41 @@ def pendulum_reversal(seed=0, bandwidth: float = 6.0, hold: float = 2.0) -> dict
         gains = design_pd(pendulum_linear(plant), bandwidth)
         out[label] = (desired, ff, compare_strategies(plant, desired, gains, ff))
     return out
+
+
+def reversal_hold_rows(reversal_results: dict, move_end: float = 3.0) -> list[dict]:
+    """What each GP's feedforward alone does at the end of the move and while holding still.
+
+    ``reversal_results`` is :func:`pendulum_reversal`'s output; ``move_end`` (s from the query's
+    start) is when the reverse move ends and the hold begins. One row per GP: the angle error at
+    the end of the move (rad, notebook 02's number), at the end of the hold (deg), and the GP's
+    torque while holding still at the end angle (N m; the right answer is 0).
+    """
+    rows = []
+    for label, (desired, ff, results) in reversal_results.items():
+        rec = results["GP feedforward"][0]
+        err = tracking_error(rec, desired)
+        k = int(np.searchsorted(desired.t - desired.t[0], positive("move_end", move_end) - 1e-9))
+        if k >= len(err) - 1:
+            raise ValueError(f"move_end {move_end} s is not before the end of the hold")
+        rows.append({"GP": label, "error at the end of the move (rad)": float(err[k]),
+                     "error after the hold (deg)": float(np.degrees(err[-1])),
+                     "torque while holding still (N m)": float(np.mean(ff[k + 1:]))})
+    return rows
+
+
+def quintic_start_torque(pendulum, fraction: float = 0.1, distance: float = np.pi, duration: float = 3.0):
+    """``(angle, torque)`` of the training move 0 -> ``distance`` rad in ``duration`` s at
+    ``fraction`` of its duration: rad from the start and N m (``m L^2 q''``). Near its start a quintic
+    has moved little (its angle grows like t^3) while its torque is already large (it grows like
+    t): as a function of position, the torque jumps from 0 within a few degrees."""
+    from gprpend.motion import quintic
+
+    fraction = positive("fraction", fraction)
+    fs = float(pendulum.sample_rate)
+    move = quintic(0.0, distance, duration, fs)
+    k = int(round(fraction * duration * fs))
+    return float(move.q[k]), float(pendulum.inverse_dynamics(move)[k])
 
 
 def pendulum_reversal_rows(seed=0, bandwidth: float = 6.0, hold: float = 2.0) -> list[dict]:

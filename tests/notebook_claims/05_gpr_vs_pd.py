@@ -14,6 +14,8 @@ assert 0.25 < params.gear_coulomb_friction / K < 0.35 and 0.38 < params.gear_sta
 # section 0/2: both designs meet the targets; the sampled loop loses about w_c T_d of phase (~5 deg at ~32 rad/s)
 assert twin_loop.meets() and pend_loop.meets()
 assert 30 < twin_loop.crossover < 34
+assert abs(ideal - 1.54) < 0.005                                        # w_c = 1.54 w for an ideal PD
+assert abs(twin_loop.crossover / TWIN_BANDWIDTH - ideal) < 0.1 and abs(pend_loop.crossover / PEND_BANDWIDTH - ideal) < 0.1
 _continuous = fb.analyse_loop(twin_lin, twin_gains, sampled=False).phase_margin_deg
 _lost = _continuous - twin_loop.phase_margin_deg
 assert abs(_lost - _np.degrees(twin_loop.crossover * 1.5 / params.sample_rate)) < 1.0 and 4 < _lost < 7
@@ -27,10 +29,13 @@ assert 18 < zero_rows[1]["overshoot (%)"] < zero_rows[2]["overshoot (%)"] < 27
 assert abs(ct.step_info(twin_loop.complementary)["Overshoot"] - 25) < 1.5
 assert abs(zero_rows[1]["zero at (rad/s)"] + TWIN_BANDWIDTH / 1.4) < 0.5
 
-# section 3: quadratic growth; feedforward alone drifts, with PD the error stays tiny
-assert [round(r["growth since the first time"]) for r in bias_rows] == [1, 4, 16]
+# section 3: the bias grows quadratically, the pulse linearly (0.04 rad/s); with PD the error stays tiny
+assert [round(r["bias: error (rad)"] / bias_rows[0]["bias: error (rad)"]) for r in bias_rows] == [1, 4, 9, 16]
+assert all(abs(r["pulse: added (rad)"] - 0.04) < 1e-3 for r in bias_rows[1:])
+assert bias_rows[-1]["bias: added (rad)"] > bias_rows[1]["bias: added (rad)"] > 0.04
 (_alone, _pd) = [list(r.values())[1:] for r in drift_table]
 assert _alone[1] > _alone[0] > 0.1 and max(_pd) < 0.01
+assert abs(_pd[1] - bias / pend_gains.kp) < 0.1 * bias / pend_gains.kp  # bounded: about dT / kp
 
 # section 4a, as the text reads them
 _pd_alone = _row(pend_rows, GP="thesis: (q, qd)", strategy="PD alone")
@@ -43,6 +48,10 @@ assert abs(_pos_both["RMS error (deg)"] - 0.95) < 0.05 and abs(_pd_alone["RMS er
 assert abs(_thesis_alone["RMS error (deg)"] - 255) < 5
 assert abs(_thesis_both["RMS error (deg)"] - 1.99) < 0.05           # barely worse than PD alone: no fight
 assert _thesis_both["RMS error (deg)"] < 1.15 * _pd_alone["RMS error (deg)"]
+_hold_thesis, _hold_pos = hold_rows                                   # 02's 4.72 rad; 0.2 N m while holding
+assert abs(_hold_thesis["error at the end of the move (rad)"] - 4.72) < 0.01
+assert abs(_hold_pos["torque while holding still (N m)"] - 0.2) < 0.01
+assert abs(_np.degrees(q_early) - 1.5) < 0.05 and abs(torque_early - 0.38) < 0.005
 assert abs(_thesis_both["max error (deg)"] - 6.1) < 0.1 and abs(_pd_alone["max error (deg)"] - 4.5) < 0.1
 
 # section 4b: the calibration GP plays the taught motion the wrong way; the teaching GP the right way
@@ -53,8 +62,8 @@ assert 95 < _c03["feedforward alone ends at (deg)"] < 110 and abs(_c03["desired 
 assert _t04["feedforward alone ends at (deg)"] < 0 and abs(_t04["flagged (%)"] - 57) < 1
 assert abs(nb04_flagged - 8) < 1
 
-# the commands stay within about +-1 V: far inside the clamp
-assert max(_np.abs(rec.command).max() for res in twin_results.values() for rec, _ in res.values()) < 1.5
+# the commands stay within about +-1 V (0.99 V at most): far inside the clamp
+assert abs(max(_np.abs(rec.command).max() for res in twin_results.values() for rec, _ in res.values()) - 0.99) < 0.01
 
 # the verdicts the text reads: two-step wins on RMS but not on max; taught (teaching GP) wins on both
 (_two, _taught) = verdicts
@@ -79,9 +88,15 @@ _ff_retrained = [r for r in robustness if r["GP"] == "retrained" and r["strategy
 assert all(r["RMS error (deg)"] > 10 for r in _ff_retrained)          # tens of degrees off after retraining
 _mass = lambda gp: _row(robustness, plant="link mass +50 %", GP=gp, strategy="GP feedforward")["RMS error (deg)"]
 assert _mass("retrained") >= _mass("nominal")                           # no better than the old GP
-_two_smallest = sorted(robustness, key=lambda r: r["RMS error (deg)"])[:2]
-assert {(r["plant"], r["GP"], r["strategy"]) for r in _two_smallest} == {
-    ("friction x2", "retrained", "GP feedforward + PD"), ("drive gain -20 %", "retrained", "GP feedforward + PD")}
+_both = lambda plant, gp: _row(robustness, plant=plant, GP=gp, strategy="GP feedforward + PD")["RMS error (deg)"]
+_alone = lambda plant, gp: _row(robustness, plant=plant, GP=gp, strategy="GP feedforward")["RMS error (deg)"]
+assert abs(_both("nominal", "nominal") - 1.41) < 0.01 and abs(_both("nominal", "retrained") - 0.77) < 0.01
+assert abs(_both("friction x2", "retrained") - 0.91) < 0.01 and abs(_both("drive gain -20 %", "retrained") - 0.93) < 0.01
+assert _both("nominal", "retrained") < min(_both("friction x2", "retrained"), _both("drive gain -20 %", "retrained"))
+assert abs(_alone("nominal", "retrained") - 42) < 1 and abs(_alone("nominal", "nominal") - 15) < 1  # worse alone
+
+# the instructors' margins table: the twin's gains meet the targets with J or K off by 2 either way
+assert all(r["meets targets"] for r in margins)
 
 # the coverage table: mostly flagged while still
 _two_cov = _row(coverage, motion="two-step (nb 03)")

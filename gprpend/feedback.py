@@ -579,7 +579,8 @@ def check_start(rig, start: float, tolerance_deg: float = START_TOLERANCE_DEG) -
     angle = float(rig.angle)
     if abs(angle - start) > tolerance:
         off = math.degrees(angle - start)
-        turns = f" ({off / 360:+.2f} turns: a full turn is not 0 to the PD)" if abs(off) >= 180 else ""
+        turns = (f" ({off / 360:+.2f} turns: a full turn is not 0 to the PD, and the cable wound with it: "
+                 f"turn it back the whole way, do not home it there)") if abs(off) >= 180 else ""
         raise NotAtStart(
             f"run refused: the link is at {math.degrees(angle):+.1f} deg ({angle:+.3f} rad), the run's "
             f"reference starts at {math.degrees(start):+.1f} deg, {off:+.1f} deg away{turns}; at most "

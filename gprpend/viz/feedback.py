@@ -6,6 +6,8 @@ Figure; pass ``fig`` to redraw into an existing figure (the widget does, so it u
 
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 
 STRATEGY_STYLE = {
@@ -159,7 +161,8 @@ def robustness_bars(rows: list[dict], fig=None, metric: str = "RMS error (deg)")
                       label=strategy, **STRATEGY_STYLE.get(strategy, {}))
         for bar, hatch in zip(bars, hatches):
             bar.set_hatch(hatch)
-    ax.set_xticks(x, [f"{p}\n{g}" if g else p for p, g in groups], fontsize=8)
+    names = [textwrap.fill(p, 10) for p, _g in groups]  # "link mass\n+50 %": neighbours never touch
+    ax.set_xticks(x, [f"{name}\n{g}" if g else name for name, (_p, g) in zip(names, groups)], fontsize=8)
     ax.set_xlabel("plant change, and the GP used (nominal: trained before the change)")
     ax.set_ylabel(metric)
     ax.set_yscale("log")

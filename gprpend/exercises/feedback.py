@@ -202,6 +202,9 @@ def check_drift_error(value, exercise: dict | None = None) -> Feedback:
 
 
 def solve_drift_growth():
+    # (a) a constant bias dT is a constant acceleration error dT / J; integrated twice: dT t^2 / (2 J)
+    # (b) after the pulse the acceleration error is zero, but the velocity dT p / J it gave the link
+    #     stays (nothing brakes it), and a constant velocity error grows the angle linearly
     return ("quadratically", "linearly")
 
 

@@ -495,14 +495,18 @@ def test_check_start_refuses_a_link_away_from_the_start_and_prints_its_angle():
 
 
 def test_run_live_refuses_before_anything_moves_and_runs_from_the_start():
+    from gprpend.plants.daq import first_move_check
+
     device, rig = _simulated_rig(max_volts=3.0)
     gains = fb.design_pd(fb.twin_linear(TwinParameters()), 20.0)
     with rig:
+        assert first_move_check(rig, volts=0.5).moved  # closed loop on the live rig needs it first
         desired = _two_step_from(0.0)
         device.physics.twin.reset(-0.3)
+        sent = len(device.ao_history)
         with pytest.raises(fb.NotAtStart, match="-17.2 deg"):
             fb.run_live(rig, desired, "PD alone", gains)
-        assert all(volts == 0.0 for _, volts in device.ao_history)  # refused: AO0 never left 0 V
+        assert len(device.ao_history) == sent and device.ao_volts == 0.0  # refused: nothing was sent
         assert fb.turn_back_by_hand(rig, 0.0) and abs(rig.angle) < 1e-3
         rec, metrics = fb.run_live(rig, desired, "PD alone", gains)
         assert len(rec) == len(desired) and rec.metadata.get("trip") is None

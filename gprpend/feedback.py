@@ -561,38 +561,11 @@ whole offset as error from the first sample: a link that coasted one turn is 6.3
 ``kp e`` with the twin's kp of about 10 V/rad is some 64 V, clamped to the rig's ``max_volts``."""
 
 
-class NotAtStart(RuntimeError):
-    """A live run was refused before anything moved: the link is not where the run's reference starts."""
-
-
-def check_start(rig, start: float, tolerance_deg: float = START_TOLERANCE_DEG) -> float:
-    """Refuse a live run unless the link is within ``tolerance_deg`` of ``start`` (rad); return the angle (rad).
-
-    Reads the rig's current angle (``rig.angle``, rad, from the encoder: the live rig cannot move
-    the link or set its state) and raises :class:`NotAtStart`, with the angle, the start and what
-    to do, when the two are further apart than the tolerance. Nothing is sent to the drive.
-    """
-    start = finite("start", start)
-    tolerance = math.radians(positive("tolerance_deg", tolerance_deg))
-    if not hasattr(rig, "angle"):
-        raise TypeError(f"rig must have an angle (a LiveRig), got {type(rig).__name__}")
-    angle = float(rig.angle)
-    if abs(angle - start) > tolerance:
-        off = math.degrees(angle - start)
-        turns = (f" ({off / 360:+.2f} turns: a full turn is not 0 to the PD, and the cable wound with it: "
-                 f"turn it back the whole way, do not home it there)") if abs(off) >= 180 else ""
-        raise NotAtStart(
-            f"run refused: the link is at {math.degrees(angle):+.1f} deg ({angle:+.3f} rad), the run's "
-            f"reference starts at {math.degrees(start):+.1f} deg, {off:+.1f} deg away{turns}; at most "
-            f"{tolerance_deg:g} deg is allowed. Disable the drive, turn the link by hand to "
-            f"{math.degrees(start):+.1f} deg (print(rig.angle) reads it, in rad), enable the drive and "
-            f"run the cell again.")
-    return angle
-
-
 def run_live(rig, desired: Motion, strategy: str, gains: PDGains | None = None, feedforward=None,
              tolerance_deg: float = START_TOLERANCE_DEG) -> tuple[Recording, TrackingMetrics]:
-    """One of :data:`STRATEGIES` on the live rig: :func:`check_start`, then :func:`run_strategy`.
+    """One of :data:`STRATEGIES` on the live rig: :func:`~gprpend.plants.daq.require_start` (refuses,
+    with :class:`~gprpend.plants.daq.RigNotAtStart` and nothing sent, a link more than
+    ``tolerance_deg`` from the motion's start), then :func:`run_strategy`.
 
     The run starts where the link is (``reset=False``) and its command limit is the rig's own
     clamp, ``rig.limits.max_volts`` (V), so ``saturation_time`` counts against the clamp that
@@ -601,13 +574,13 @@ def run_live(rig, desired: Motion, strategy: str, gains: PDGains | None = None, 
     is at 0 V, and the link may have coasted on). Returns ``(Recording, TrackingMetrics)``, as
     :func:`compare_strategies` does for each strategy.
     """
-    from gprpend.plants.daq import RigTripped
+    from gprpend.plants.daq import RigTripped, require_start
 
     if strategy not in STRATEGIES:
         raise ValueError(f"strategy must be one of {STRATEGIES}, got {strategy!r}")
     if not isinstance(desired, Motion):
         raise TypeError(f"desired must be a Motion, got {type(desired).__name__}")
-    check_start(rig, float(desired.q[0]), tolerance_deg)
+    require_start(rig, float(desired.q[0]), math.radians(positive("tolerance_deg", tolerance_deg)))
     limit = float(rig.limits.max_volts)
     try:
         rec = run_strategy(rig, desired, strategy, gains=gains, feedforward=feedforward, limit=limit,
@@ -628,7 +601,7 @@ def turn_back_by_hand(rig, angle: float = 0.0) -> bool:
     from gprpend.plants.simulated_daq import SimulatedDevice
 
     angle = finite("angle", angle)
-    device = getattr(rig, "_nx", None)  # the nidaqmx module the LiveRig was opened with
+    device = getattr(rig, "driver", None)
     if not isinstance(device, SimulatedDevice):
         return False
     twin = device.physics.twin

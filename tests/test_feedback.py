@@ -478,33 +478,17 @@ def _two_step_from(start, sample_rate=500.0):
     return steps([start + 0.4, start + 0.8], [0.8, 0.8], sample_rate, q_start=start, holds=[0.3, 0.3])
 
 
-def test_check_start_refuses_a_link_away_from_the_start_and_prints_its_angle():
-    device, rig = _simulated_rig()
-    with rig:
-        device.physics.twin.reset(0.5)  # a hand turned the link 0.5 rad (28.6 deg)
-        with pytest.raises(fb.NotAtStart, match=r"link is at \+28\.6 deg \(\+0\.500 rad\).*starts at \+0\.0 deg"):
-            fb.check_start(rig, 0.0)
-        device.physics.twin.reset(2 * np.pi)  # coasted a full turn: the reading says so, and 360 is not 0
-        with pytest.raises(fb.NotAtStart, match=r"\+360\.0 deg away \(\+1\.00 turns"):
-            fb.check_start(rig, 0.0)
-        device.physics.twin.reset(np.radians(2.0))  # within the default few degrees
-        assert fb.check_start(rig, 0.0) == pytest.approx(np.radians(2.0), abs=1e-3)
-        with pytest.raises(fb.NotAtStart):
-            fb.check_start(rig, 0.0, tolerance_deg=1.0)
-        assert all(volts == 0.0 for _, volts in device.ao_history)  # nothing but 0 V was sent to the drive
-
-
 def test_run_live_refuses_before_anything_moves_and_runs_from_the_start():
     from gprpend.plants.daq import first_move_check
 
     device, rig = _simulated_rig(max_volts=3.0)
     gains = fb.design_pd(fb.twin_linear(TwinParameters()), 20.0)
     with rig:
-        assert first_move_check(rig, volts=0.5).moved  # closed loop on the live rig needs it first
+        assert first_move_check(rig).passed  # closed loop on the live rig needs it first
         desired = _two_step_from(0.0)
         device.physics.twin.reset(-0.3)
         sent = len(device.ao_history)
-        with pytest.raises(fb.NotAtStart, match="-17.2 deg"):
+        with pytest.raises(RigNotAtStart, match="link is at -17.2 deg"):
             fb.run_live(rig, desired, "PD alone", gains)
         assert len(device.ao_history) == sent and device.ao_volts == 0.0  # refused: nothing was sent
         assert fb.turn_back_by_hand(rig, 0.0) and abs(rig.angle) < 1e-3
@@ -523,7 +507,7 @@ def test_run_live_counts_saturation_against_the_rigs_clamp_and_reports_a_trip():
         assert "soft position limit" in rec.metadata["trip"] and len(rec) < len(desired)
         assert metrics.saturation_time > 0  # counted against 1 V, the clamp that acted
         assert device.ao_volts == 0.0
-        with pytest.raises(fb.NotAtStart):  # coasted beyond the start: the next run is refused
+        with pytest.raises(RigNotAtStart):  # coasted beyond the start: the next run is refused
             fb.run_live(rig, desired, "PD alone", fb.design_pd(fb.twin_linear(TwinParameters()), 20.0))
 
 

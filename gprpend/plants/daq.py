@@ -629,6 +629,12 @@ class LiveRig:
         self.close()
 
     @property
+    def driver(self):
+        """The nidaqmx module this rig was opened with: the real one, or a
+        :class:`~gprpend.plants.simulated_daq.SimulatedDevice` (a rehearsal), or a test's fake."""
+        return self._nx
+
+    @property
     def limits(self) -> SafetyLimits:
         """The :class:`SafetyLimits` every run obeys; assign new ones between runs (checked)."""
         return self._limits

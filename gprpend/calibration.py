@@ -549,17 +549,52 @@ link that trips coasts on (about 1.7 rad from the default speed trip on the twin
 avoids planning right up to a limit, it does not guarantee no trip."""
 
 
+SPEED_MARGIN = 0.8
+"""The largest share of a live rig's speed trip (``SafetyLimits.max_speed``) that a test motion's
+desired peak speed may reach for :func:`live_placement` to pass it: open-loop playback overshoots
+the desired speed, and the trip estimates speed from encoder differences."""
+
+
+def _inside(motion: Motion, limits) -> bool:
+    return (float(motion.q.min()) >= limits.min_angle + LIMIT_MARGIN
+            and float(motion.q.max()) <= limits.max_angle - LIMIT_MARGIN)
+
+
 def _fitting_limits(motion: Motion, limits) -> Motion:
     """``motion``, or its mirror image about its start if only that stays inside ``limits``."""
     if limits is None:
         return motion
-
-    def inside(m):
-        return (float(m.q.min()) >= limits.min_angle + LIMIT_MARGIN
-                and float(m.q.max()) <= limits.max_angle - LIMIT_MARGIN)
-
     mirrored = Motion(motion.t, 2.0 * float(motion.q[0]) - motion.q, -motion.qd, -motion.qdd)
-    return mirrored if not inside(motion) and inside(mirrored) else motion
+    return mirrored if not _inside(motion, limits) and _inside(mirrored, limits) else motion
+
+
+def live_placement(plant, motion: Motion) -> tuple[Motion, str | None]:
+    """The motion :func:`play_motion` would play on ``plant`` now, and why it should not, if so.
+
+    A plant whose state can be set (the twin), or one without soft limits, plays ``motion`` as it
+    is: returns ``(motion, None)``. On one that cannot (the live rig, simulated or not) the motion
+    starts at the link's angle (``plant.angle``), mirrored about its start if only the mirror image
+    fits; the reason is None when that motion stays inside the soft limits with
+    :data:`LIMIT_MARGIN` rad to spare and its peak speed below :data:`SPEED_MARGIN` of the speed
+    trip, and otherwise says which limit it would reach (angles in deg, speeds in rad/s).
+    """
+    if not isinstance(motion, Motion):
+        raise TypeError(f"motion must be a gprpend Motion, got {type(motion).__name__}")
+    limits = getattr(plant, "limits", None)
+    if getattr(plant, "can_set_state", True) or limits is None:
+        return motion, None
+    start = float(plant.angle)
+    placed = _fitting_limits(motion.shifted(dq=start - float(motion.q[0])), limits)
+    speed = float(np.max(np.abs(placed.qd)))
+    if speed > SPEED_MARGIN * limits.max_speed:
+        return placed, (f"its peak speed {speed:.1f} rad/s is above {SPEED_MARGIN:.0%} of the "
+                        f"{limits.max_speed:g} rad/s speed trip")
+    if not _inside(placed, limits):
+        lo, hi = math.degrees(limits.min_angle + LIMIT_MARGIN), math.degrees(limits.max_angle - LIMIT_MARGIN)
+        return placed, (f"it spans {math.degrees(float(np.ptp(placed.q))):.0f} deg: from the link's "
+                        f"{math.degrees(start):+.0f} deg it leaves {lo:+.0f} .. {hi:+.0f} deg either way "
+                        f"(the soft limits less {math.degrees(LIMIT_MARGIN):.0f} deg for coasting)")
+    return placed, None
 
 
 def play_motion(plant, motion: Motion, model: VoltageModel) -> PlayResult:

@@ -56,3 +56,73 @@ def test_twin_numbers_say_what_the_constants_mean():
     assert n["volts to keep it sliding"] < n["volts to break the link free"]
     assert 0.5 < n["rotor share of that inertia"] < 1
     assert np.isclose(n["acceleration per extra volt"], n["output torque per command volt"] / n["inertia at the output"])
+
+
+# -- the departure study on the live rig (the simulated NI device, as fast as it can go) ----------------
+class ConstantVolts:
+    """A stand-in GP that asks for the same volts everywhere: open loop, the link runs away."""
+
+    def __init__(self, volts):
+        self.volts = volts
+
+    def predict(self, X, return_std=False):
+        mean = np.full(len(X), self.volts)
+        return (mean, np.zeros(len(X))) if return_std else mean
+
+
+def live_rig(**limits):
+    import math
+
+    from gprpend.plants.daq import LiveRig, SafetyLimits
+    from gprpend.plants.simulated_daq import SimulatedDevice
+
+    device = SimulatedDevice(speed=math.inf)
+    return device, LiveRig(limits=SafetyLimits(**limits), nidaqmx_module=device)
+
+
+def runaway(cal, volts=1.0):
+    return C.Calibration(cal.recording, cal.motion, C.VoltageModel(ConstantVolts(volts)), cal.train_index,
+                         cal.settings)
+
+
+def test_departure_study_on_the_live_rig_plays_only_what_fits_and_says_why_it_skips_the_rest():
+    cal = C.calibrate(RigTwin(seed=0), max_points=60, seed=0)
+    device, rig = live_rig(min_angle=-1.0, max_angle=1.0)
+    queries = {"small": C.two_step_motion(step=0.1),
+               "too wide": C.two_step_motion(step=1.0),          # spans 2 rad: more than the 1 rad left
+               "too fast": C.two_step_motion(step=0.3, duration=0.08)}  # peak 7 rad/s: near the 8 rad/s trip
+    try:
+        rows = {r["motion"]: r for r in CS.departure_study(rig, cal, queries)}
+        assert rows["small"]["status"] == "played" and rows["small"]["errors"] is not None
+        assert rows["too wide"]["status"] == "skipped" and "spans 115 deg" in rows["too wide"]["note"]
+        assert rows["too fast"]["status"] == "skipped" and "speed trip" in rows["too fast"]["note"]
+        assert rows["too wide"]["errors"] is None and device.ao_volts == 0.0
+        text = CS.departure_table(list(rows.values())).to_text() + "\n" + CS.departure_notes(list(rows.values()))
+        assert "skipped (1)" in text and "skipped (2)" in text and "(1) too wide:" in text
+        assert max(len(line) for line in text.splitlines()) <= 110
+    finally:
+        rig.close()
+    twin_rows = CS.departure_study(RigTwin(seed=0), cal, queries)  # the twin plays everything
+    assert [r["status"] for r in twin_rows] == ["played"] * 3 and CS.departure_notes(twin_rows) == ""
+
+
+def test_a_trip_ends_its_own_row_and_the_study_stops_once_the_link_is_outside_the_limits():
+    cal = C.calibrate(RigTwin(seed=0), max_points=60, seed=0)
+    small = C.two_step_motion(step=0.1)
+    device, rig = live_rig(min_angle=-1.0, max_angle=1.0)
+    try:  # 1 V open loop: the link runs into the position limit and coasts past it
+        rows = CS.departure_study(rig, runaway(cal), {"first": small, "second": small, "third": small})
+        assert [r["status"] for r in rows] == ["tripped", "not run", "not run"]
+        assert "soft position limit" in rows[0]["note"] and "outside the soft limits" in rows[1]["note"]
+        assert rig.angle > 1.0 and device.ao_volts == 0.0
+        assert CS.departure_notes(rows).count("(2)") == 1  # one note for both rows not run
+    finally:
+        rig.close()
+    device, rig = live_rig()  # +-2 pi: the speed trip fires first and the link rests inside the limits
+    try:
+        rows = CS.departure_study(rig, runaway(cal), {"first": small, "second": small})
+        assert rows[0]["status"] == "tripped" and "speed trip" in rows[0]["note"]
+        assert rows[1]["status"] == "tripped"  # still inside: the next query was tried
+        assert device.ao_volts == 0.0
+    finally:
+        rig.close()

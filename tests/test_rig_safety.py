@@ -17,8 +17,6 @@ import threading
 import numpy as np
 import pytest
 
-from gprpend.studies.calibration import departure_study
-
 import fake_nidaqmx
 import rig_storms
 from fake_nidaqmx import FakeNidaqmx
@@ -367,7 +365,7 @@ def test_calibrate_and_play_motion_trip_at_the_absolute_limits():
     rec, k = info.value.recording, info.value.recording.metadata["trip_sample"]
     assert rec.angle[k] > 1.2 > rec.angle[k - 1] and rec.angle[0] == 0.0
     with pytest.raises(RigTripped, match="not started"):  # the link coasted past the limit: refused
-        departure_study(rig, cal, {"two steps": motion})
+        calibration.play_motion(rig, motion, cal.model)
     assert rig.angle == pytest.approx(device.angle, abs=1e-4) and device.ao_volts == 0.0
     assert only_the_idle_counter_is_open(device)
 

@@ -20,8 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from gprpend.calibration import (TEST_MOTIONS, Calibration, calibrate, calibrate_plant, excitation, periods,
-                                 play_motion, record, recording_motion, steps, subset_motion, two_step_motion)
+from gprpend.calibration import (TEST_MOTIONS, Calibration, calibrate, calibrate_plant, excitation, live_placement,
+                                 periods, play_motion, record, recording_motion, steps, subset_motion,
+                                 two_step_motion)
 from gprpend.checks import as_float_array, positive
 from gprpend.plants.hand import Hand, Push
 from gprpend.plants.twin import RigTwin, TwinParameters
@@ -29,16 +30,52 @@ from gprpend.signals import derivative_errors
 from gprpend.tables import Table, formatted
 
 def departure_study(plant, cal: Calibration, motions: dict) -> list[dict]:
-    """Play each named motion; return rows of name, RMS error (rad), mean and max GP std (V), flagged fraction.
+    """Play each named motion; return one row per motion, in order (see below for the keys).
 
     The thesis's closing observation - errors grow as the query departs from the training data -
     measured: the GP std is the model's own measure of that departure.
+
+    On a plant whose state can be set (the twin) every motion is played from its own start. On one
+    that cannot (the live rig, simulated or not) each starts where the link is now, as
+    :func:`~gprpend.calibration.play_motion` places it, and is played only if
+    :func:`~gprpend.calibration.live_placement` passes it (inside the soft limits with a margin,
+    below most of the speed trip); otherwise its row is ``"skipped"`` with the reason. A
+    :class:`~gprpend.plants.daq.RigTripped` ends that motion's row as ``"tripped"`` with the trip's
+    reason; if the link then rests outside the soft limits (the rig refuses every run until it is
+    back inside), the remaining rows are ``"not run"`` and the study stops.
+
+    Rows: ``motion`` (name), ``status`` (``"played"``, ``"skipped"``, ``"tripped"``, ``"not
+    run"``), ``note`` (why, "" when played), ``duration_s`` (the motion's length, s), ``errors``
+    (None unless played) and, for played rows, the other numbers of
+    :meth:`~gprpend.calibration.PlayResult.summary`: ``errors`` (rad), ``velocity_rms_error``
+    (rad/s), ``mean_std`` and ``max_std`` (V), ``flagged_fraction``.
     """
-    rows = []
+    from gprpend.plants.daq import RigTripped
+
+    rows, stopped = [], None
     for name, motion in motions.items():
-        result = play_motion(plant, motion, cal.model)
-        rows.append({"motion": name, **result.summary()})
+        row = {"motion": name, "status": "played", "note": "", "errors": None,
+               "duration_s": float(len(motion) / motion.sample_rate)}
+        reason = stopped or live_placement(plant, motion)[1]
+        if reason is not None:
+            rows.append({**row, "status": "not run" if stopped else "skipped", "note": reason})
+            continue
+        try:
+            result = play_motion(plant, motion, cal.model)
+        except RigTripped as trip:
+            rows.append({**row, "status": "tripped", "note": trip.reason})
+            limits, angle = plant.limits, float(plant.angle)
+            if not limits.min_angle <= angle <= limits.max_angle:
+                stopped = (f"study stopped: after the trip the link rests at {np.degrees(angle):+.0f} deg, outside "
+                           f"the soft limits; turn it back inside by hand (or rig.home()) and run the cell again")
+            continue
+        rows.append({**row, **result.summary()})
     return rows
+
+
+def played(rows: list[dict]) -> list[dict]:
+    """The rows of :func:`departure_study` whose motion was played (all of them on the twin)."""
+    return [r for r in rows if r.get("status", "played") == "played"]
 
 
 def departure_queries(cal: Calibration, fractions=(0.3, 0.4, 0.6, 0.8, 1.0, 1.3)) -> dict:
@@ -62,12 +99,42 @@ def departure_queries(cal: Calibration, fractions=(0.3, 0.4, 0.6, 0.8, 1.0, 1.3)
 
 
 def departure_table(rows: list[dict]) -> Table:
-    """:func:`departure_study`'s rows: flagged share, mean GP std (V), RMS and final position error
-    (deg, as the figures show them)."""
-    return Table(("query", "flagged", "mean std (V)", "RMS error (deg)", "final error (deg)"),
-                 tuple((r["motion"], formatted(r["flagged_fraction"], "{:.0%}"), formatted(r["mean_std"], "{:.4f}"),
-                        formatted(np.degrees(r["errors"].rms), "{:.1f}"),
-                        formatted(np.degrees(r["errors"].final), "{:+.1f}")) for r in rows))
+    """:func:`departure_study`'s rows: the query's length (s), flagged share, mean GP std (V), RMS
+    and final position error (deg, as the figures show them), and what happened (played, or a
+    number that :func:`departure_notes` explains)."""
+    notes = _note_numbers(rows)
+
+    def numbers(r):
+        if r.get("errors") is None:
+            return ("-",) * 4
+        return (formatted(r["flagged_fraction"], "{:.0%}"), formatted(r["mean_std"], "{:.4f}"),
+                formatted(np.degrees(r["errors"].rms), "{:.1f}"), formatted(np.degrees(r["errors"].final), "{:+.1f}"))
+
+    return Table(("query", "length (s)", "flagged", "mean std (V)", "RMS error (deg)", "final error (deg)", "run"),
+                 tuple((r["motion"], formatted(r.get("duration_s", float("nan")), "{:.1f}"), *numbers(r),
+                        r.get("status", "played") + (f" ({notes[i]})" if i in notes else ""))
+                       for i, r in enumerate(rows)))
+
+
+def _note_numbers(rows) -> dict[int, int]:
+    """Row index -> note number, for the rows with a note (numbered in order; one number per text)."""
+    numbers: dict[str, int] = {}
+    for r in rows:
+        if r.get("note"):
+            numbers.setdefault(r["note"], len(numbers) + 1)
+    return {i: numbers[r["note"]] for i, r in enumerate(rows) if r.get("note")}
+
+
+def departure_notes(rows: list[dict], width: int = 100) -> str:
+    """The notes of :func:`departure_table`: why each query that was not played was skipped, tripped
+    or not run, one numbered paragraph each, wrapped to ``width`` characters ("" if all were played)."""
+    import textwrap
+
+    notes = {}
+    for i, n in _note_numbers(rows).items():
+        notes.setdefault(n, (rows[i]["note"], []))[1].append(rows[i]["motion"])
+    return "\n".join(textwrap.fill(f"({n}) {', '.join(names)}: {note}", width, subsequent_indent="    ")
+                     for n, (note, names) in notes.items())
 
 
 def filter_tradeoff(volts, cutoffs=(2, 4, 8, 16, 32, 64), placements=("motor", "output"), order: int = 4,

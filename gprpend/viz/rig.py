@@ -194,9 +194,11 @@ def departure_figure(rows, fig=None):
     """RMS position error (deg) against how much of each query the GP flagged as outside its training
     data (rows from :func:`gprpend.studies.calibration.departure_study`): the thesis's closing
     observation. Each query has its own marker and colour, named in a legend beside the axes
-    (labels next to the dots would collide where queries lie close together)."""
+    (labels next to the dots would collide where queries lie close together). Rows of queries the
+    live rig did not play (skipped, tripped) are left out."""
     import matplotlib.pyplot as plt
 
+    rows = [r for r in rows if r.get("errors") is not None]  # on the live rig: the queries played
     fig, (ax,) = _figure(fig, 1, height=3.2)
     colours = plt.get_cmap("viridis")(np.linspace(0.0, 0.9, max(len(rows), 1)))
     for i, r in enumerate(rows):

@@ -18,62 +18,70 @@ def _check(name, value):
 
 # -- 1. derivative cutoff ------------------------------------------------------------------------
 def test_the_cutoff_checker_accepts_the_rule_and_the_table_it_reads_is_the_notebooks():
-    rows = CS.filter_tradeoff(C.excitation(seed=0), X.CUTOFFS, placements=("output",), seed=0)["output"]
-    assert X.solve_derivative_cutoff() == CS.highest_clean_cutoff(rows, ratio=X.RATIO)
-    butter = [r for r in rows if r["method"] == "butter"]
-    for mine, theirs in zip(X.tradeoff_rows("output"), butter):
-        assert mine[:3] == (theirs["cutoff"], theirs["qdd_noise"], theirs["qdd_distortion"])
+    tradeoff = CS.filter_tradeoff(C.excitation(seed=0), X.CUTOFFS, seed=0)
     answer = X.solve_derivative_cutoff()
-    for value in (answer, float(answer), [answer], f"{answer}"):
+    assert answer == {p: CS.highest_clean_cutoff(tradeoff[p], ratio=X.RATIO) for p in ("motor", "output")}
+    assert answer["output"] == C.DEFAULT_CUTOFF and answer["motor"] > answer["output"]
+    for placement in ("motor", "output"):
+        butter = [r for r in tradeoff[placement] if r["method"] == "butter"]
+        for mine, theirs in zip(X.tradeoff_rows(placement), butter):
+            assert mine[:3] == (theirs["cutoff"], theirs["qdd_noise"], theirs["qdd_distortion"])
+    for value in (answer, {k: float(v) for k, v in answer.items()}, {k: f"{v}" for k, v in answer.items()}):
         fb = _check("derivative_cutoff", value)
         assert fb.correct, (value, fb)
-    assert "distortion" in fb.message
+    assert "distortion" in fb.message and "coarse encoder" in fb.message
 
 
-@pytest.mark.parametrize("value, words", [
+@pytest.mark.parametrize("output, words", [
     (16, "smallest total error"),
-    (32, "motor shaft"),
+    (32, "the other encoder (motor)"),
     (4, "take the highest that passes"),
     (2, "take the highest that passes"),
-    (64, "Reversed"),
+    (64, "reversed"),
     (2 * math.pi * 8, "rad/s"),
-    (10, "Choose one of the table's cutoffs"),
-    (8.2, "Choose one of the table's cutoffs"),
+    (10, "choose one of the table's cutoffs"),
+    (8.2, "choose one of the table's cutoffs"),
 ])
-def test_the_cutoff_checker_names_the_slips(value, words):
-    fb = _check("derivative_cutoff", value)
+def test_the_cutoff_checker_names_the_slips(output, words):
+    fb = _check("derivative_cutoff", {"motor": X.solve_derivative_cutoff()["motor"], "output": output})
     assert not fb.correct and words in fb.message, fb
+    assert "motor: right" in fb.message  # the half that is right is said to be right
 
 
-@pytest.mark.parametrize("value, words", [(None, "No answer yet"), ("eight", "one number"),
-                                          ([8, 16], "one number"), (float("nan"), "NaN")])
+def test_the_cutoff_checker_names_swapped_placements_and_the_motors_own_slips():
+    answer = X.solve_derivative_cutoff()
+    fb = _check("derivative_cutoff", {"motor": answer["output"], "output": answer["motor"]})
+    assert not fb.correct and fb.message.count("the other encoder") == 2, fb
+    fb = _check("derivative_cutoff", {"motor": 64, "output": answer["output"]})
+    assert not fb.correct and "motor: 64 Hz has the smallest total error" in fb.message, fb
+
+
+@pytest.mark.parametrize("value, words", [(None, "No answer yet"), ({"motor": None, "output": None}, "No answer yet"),
+                                          (8, "keys 'motor' and 'output'"), ({"output": 8}, "keys"),
+                                          ({"motor": "eight", "output": 8}, "one number"),
+                                          ({"motor": float("nan"), "output": 8}, "NaN")])
 def test_the_cutoff_checker_refuses_bad_input(value, words):
     fb = _check("derivative_cutoff", value)
     assert not fb.correct and words in fb.message, fb
 
 
 # -- 2. predict the best two-step query -----------------------------------------------------------
-def test_the_prediction_checker_grades_against_the_departure_study():
+def test_the_instructors_prediction_is_the_departure_studys_best_query():
     twin_cal = C.calibrate_plant(RigTwin(seed=0), seed=0)
     queries = CS.departure_queries(twin_cal, fractions=X.SPEED_FRACTIONS)
     study = CS.departure_study(RigTwin(seed=0), twin_cal, queries)
     two_steps = {f: r["errors"].rms for f, r in zip(X.SPEED_FRACTIONS, study[1:-1])}
-    best = min(two_steps, key=two_steps.get)
-    assert X.solve_best_speed_prediction() == best
-    for value in (best, 100 * best, round(best, 3)):
-        fb = _check("best_speed_prediction", value)
-        assert fb.correct and "deg" in fb.message, fb
-    assert "percentage" in _check("best_speed_prediction", 100 * best).message
+    assert X.solve_best_speed_prediction() == min(two_steps, key=two_steps.get)
 
 
-def test_the_prediction_checker_names_the_slips():
+def test_any_valid_prediction_scores_and_the_feedback_does_not_give_the_result_away():
     best = X.solve_best_speed_prediction()
-    assert best not in (0.3, 1.3), "the slips below assume the best query is neither the slowest nor the fastest"
-    assert "The slowest is not the easiest" in _check("best_speed_prediction", 0.3).message
-    assert "fastest" in _check("best_speed_prediction", 1.3).message
-    assert "holds" in _check("best_speed_prediction", 1.0).message
-    for value in X.SPEED_FRACTIONS:
-        assert _check("best_speed_prediction", value).correct == (value == best)
+    for value in X.SPEED_FRACTIONS + tuple(100 * f for f in X.SPEED_FRACTIONS):
+        fb = _check("best_speed_prediction", value)
+        assert fb.correct and "Prediction recorded" in fb.message, fb
+        assert "deg" not in fb.message and (f"{best:.0%}" not in fb.message or abs(value - best) < 1e-9
+                                            or abs(value - 100 * best) < 1e-6), fb
+    assert "percentage" in _check("best_speed_prediction", 100 * best).message
 
 
 @pytest.mark.parametrize("value, words", [(None, "No answer yet"), ("slow", "one number"),
@@ -93,10 +101,11 @@ def test_the_excitation_checker_accepts_a_wider_excitation_and_reports_the_error
 
 @pytest.mark.parametrize("value, words", [
     ({"amplitude": (0.45, 0.58)}, "raise n_periods"),
-    ({"amplitude": (0.3, 0.7)}, "124 rpm"),
-    ({"amplitude": (0.3, 0.7)}, "breakaway"),
+    ({"amplitude": (0.4, 0.7)}, "124 rpm"),
+    ({"amplitude": (0.3, 0.6), "n_periods": 20}, "breakaway"),  # below the 0.40 V breakaway
     ({}, "default excitation"),
-    ({"n_periods": 100}, "at most 60"),
+    ({"n_periods": 40}, "at most 20"),  # passes the flag target, with twice the error: too long a run
+    ({"amplitude": (0.4, 0.6), "n_periods": 15}, "Target: below 10%"),
 ])
 def test_the_excitation_checker_names_the_slips(value, words):
     fb = _check("wider_excitation", value)

@@ -1,15 +1,16 @@
 """Notebook 03's exercises (calibrating the rig): checkers, worked solutions and their registration.
 
-All three are graded against measurements on the digital twin (seed 0), made here with core
-functions only, the same as the notebook's own cells on the twin:
+Exercises 1 and 3 are graded against measurements on the digital twin (seed 0), made here with
+core functions only, the same as the notebook's own cells on the twin:
 
 1. ``derivative_cutoff``: read the filter trade-off table and choose the derivative cutoff (Hz) by
-   the notebook's rule: the highest cutoff whose acceleration noise stays below a tenth of its
-   distortion, coarse (output-shaft) encoder;
+   the notebook's rule, for each encoder placement (motor shaft, output shaft): the highest cutoff
+   whose acceleration noise stays below a tenth of its distortion;
 2. ``best_speed_prediction``: before the departure study, predict which two-step query (speed as a
-   fraction of the training periods' typical peak speed) tracks best;
-3. ``wider_excitation``: choose excitation options that bring the figure-14 query inside the
-   training data (fewer than 10 % of its samples flagged).
+   fraction of the training periods' typical peak speed) tracks best. A prediction: any of the
+   study's fractions earns the point, and the study then shows how it fared;
+3. ``wider_excitation``: choose excitation options (peaks within 0.40-0.60 V, at most 20 periods)
+   that bring the figure-14 query inside the training data (fewer than 10 % of its samples flagged).
 """
 
 from __future__ import annotations
@@ -35,8 +36,12 @@ SPEED_FRACTIONS = (0.3, 0.4, 0.6, 0.8, 1.0, 1.3)
 FLAG_TARGET = 0.10
 """Exercise 3's target: fewer than this share of the figure-14 query's samples flagged."""
 
-MAX_PERIODS = 60
-"""Exercise 3 refuses longer excitations (the checker calibrates with them, and must stay quick)."""
+MAX_PERIODS = 20
+"""Exercise 3's longest excitation: twice the default's periods (about 28 s of training run)."""
+
+AMPLITUDE_RANGE = (0.40, 0.60)
+"""V: exercise 3's peak volts: above the twin's 0.40 V breakaway, below the volts that reach the
+124 rpm top speed within a period."""
 
 
 # -- measurements on the twin (cached: each is made once per kernel) ---------------------------------
@@ -100,56 +105,91 @@ def excitation_outcome(options: dict) -> dict:
 
 
 # -- 1. the derivative cutoff ------------------------------------------------------------------------
-def check_derivative_cutoff(cutoff) -> Feedback:
-    """Exercise 1: the highest cutoff (Hz) whose acceleration noise is below a tenth of its
-    distortion, with the encoder on the output shaft. Any cutoff the printed (rounded) table allows
-    as the highest is right."""
-    value, problem = number("cutoff", cutoff)
-    if problem is not None:
-        return problem
-    rows = tradeoff_rows("output")
-    by_cutoff = {c: (noise, distortion, total) for c, noise, distortion, total in rows}
+PLACEMENTS = ("motor", "output")
+"""The encoder placements of the trade-off table; exercise 1 asks for the rule's cutoff of each."""
+
+
+def _rule_answers(placement: str) -> set[float]:
+    """The cutoffs the rule picks for one placement: from the exact values, and from the table's
+    rounded ones (either is right)."""
+    rows = tradeoff_rows(placement)
     accepted = {max(_clean(rows))}
     rounded = _clean(rows, digits=3)
     if rounded:
         accepted.add(max(rounded))
+    return accepted
+
+
+def _check_one_cutoff(value: float, placement: str) -> Feedback:
+    """One placement's cutoff against the rule (see :func:`check_derivative_cutoff`)."""
+    rows = tradeoff_rows(placement)
+    by_cutoff = {c: (noise, distortion, total) for c, noise, distortion, total in rows}
+    accepted = _rule_answers(placement)
     best = min(accepted)
     share = {c: 100 * n / d for c, (n, d, _) in by_cutoff.items()}
     if any(abs(value - c) < 1e-9 for c in accepted):
-        return Feedback(True, f"At {value:g} Hz the noise is {share[value]:.0f} % of the distortion; at the next "
-                              f"cutoff up it is already {share[2 * value]:.0f} %." if 2 * value in share else "")
+        return Feedback(True, f"{placement}: right, at {value:g} Hz the noise is {share[value]:.1f} % of the distortion"
+                              + (f", at {2 * value:g} Hz already {share[2 * value]:.0f} %." if 2 * value in share
+                                 else "."))
     if any(abs(value - 2 * math.pi * c) < 0.01 * c for c in accepted):
-        return Feedback(False, f"{value:g} is {best:g} Hz in rad/s: the cutoff is asked in Hz, as the table gives it.")
+        return Feedback(False, f"{placement}: {value:g} is {best:g} Hz in rad/s; the cutoff is asked in Hz, as the "
+                               "table gives it.")
     if not any(abs(value - c) < 1e-9 for c in by_cutoff):
-        return Feedback(False, f"Choose one of the table's cutoffs: {', '.join(f'{c:g}' for c in by_cutoff)} Hz.")
+        return Feedback(False, f"{placement}: choose one of the table's cutoffs: "
+                               f"{', '.join(f'{c:g}' for c in by_cutoff)} Hz.")
     total_best = min(by_cutoff, key=lambda c: by_cutoff[c][2])
-    motor = _clean(tradeoff_rows("motor"))
-    if value == total_best:
-        return Feedback(False, f"{value:g} Hz has the smallest total error on the twin's ideal encoder, but its "
-                               f"noise is already {share[value]:.0f} % of its distortion. The rule asks for less "
-                               "than a tenth: a margin for the real rig's noisier signal.")
-    if motor and value == max(motor) and value not in accepted:
-        return Feedback(False, "That is the answer for the encoder on the motor shaft (fine counts). The rule is "
-                               "applied to the coarse encoder's rows (encoder = output), the worse case.")
+    other = [p for p in PLACEMENTS if p != placement][0]
+    if value == total_best and value not in _rule_answers(other):
+        return Feedback(False, f"{placement}: {value:g} Hz has the smallest total error, but its noise is already "
+                               f"{share[value]:.0f} % of its distortion. The rule asks for less than a tenth: a "
+                               "margin for the real rig's noisier signal.")
+    if value in _rule_answers(other):
+        return Feedback(False, f"{placement}: {value:g} Hz is the rule's answer for the other encoder "
+                               f"({other}); read the rows whose encoder column says {placement}.")
     if share[value] < 100 * RATIO:
-        return Feedback(False, f"At {value:g} Hz the noise is below a tenth of the distortion ({share[value]:.1f} %), "
-                               "but a higher cutoff passes too, and distorts less: take the highest that passes.")
+        return Feedback(False, f"{placement}: at {value:g} Hz the noise is below a tenth of the distortion "
+                               f"({share[value]:.1f} %), but a higher cutoff passes too, and distorts less: take "
+                               "the highest that passes.")
     if by_cutoff[value][1] < RATIO * by_cutoff[value][0]:
-        return Feedback(False, "Reversed: there the distortion is below a tenth of the noise. The rule wants the "
-                               "noise small against the distortion.")
-    return Feedback(False, f"At {value:g} Hz the noise is {share[value]:.0f} % of the distortion, more than a tenth. "
-                           "Compare the noise column with a tenth of the distortion column, row by row.")
+        return Feedback(False, f"{placement}: reversed: at {value:g} Hz the distortion is below a tenth of the "
+                               "noise. The rule wants the noise small against the distortion.")
+    return Feedback(False, f"{placement}: at {value:g} Hz the noise is {share[value]:.0f} % of the distortion, more "
+                           "than a tenth. Compare the noise column with a tenth of the distortion column, row by row.")
+
+
+def check_derivative_cutoff(cutoffs) -> Feedback:
+    """Exercise 1: for each encoder placement ("motor", "output"), the highest cutoff (Hz) whose
+    acceleration noise is below a tenth of its distortion. ``cutoffs`` is a dict placement -> Hz;
+    any cutoff the printed (rounded) table allows as the highest is right."""
+    if cutoffs is None or (isinstance(cutoffs, dict) and all(v is None for v in cutoffs.values())):
+        return Feedback(False, "No answer yet: set cutoffs = {'motor': ..., 'output': ...} (Hz) and run this cell "
+                               "again.")
+    if not isinstance(cutoffs, dict) or set(cutoffs) != set(PLACEMENTS):
+        return Feedback(False, "cutoffs should be a dict with the keys 'motor' and 'output' (the table's encoder "
+                               f"column), each a cutoff in Hz; got {cutoffs!r}.")
+    verdicts = []
+    for placement in PLACEMENTS:
+        value, problem = number(f"cutoffs['{placement}']", cutoffs[placement])
+        verdicts.append(problem if problem is not None else _check_one_cutoff(value, placement))
+    correct = all(v.correct for v in verdicts)
+    tail = (" The notebook uses the coarse encoder's cutoff (the worse case) for the real rig." if correct
+            else "")
+    return Feedback(correct, " ".join(v.message for v in verdicts) + tail)
 
 
 def solve_derivative_cutoff():
-    rows = tradeoff_rows("output")   # (cutoff, noise, distortion, total)
-    return max(c for c, noise, distortion, _ in rows if noise < 0.1 * distortion)
+    answer = {}
+    for placement in ("motor", "output"):
+        rows = tradeoff_rows(placement)   # (cutoff, noise, distortion, total)
+        answer[placement] = max(c for c, noise, distortion, _ in rows if noise < 0.1 * distortion)
+    return answer
 
 
 # -- 2. predict, then run: which two-step query tracks best? -------------------------------------------
 def check_best_speed_prediction(prediction) -> Feedback:
-    """Exercise 2: the speed fraction (of :data:`SPEED_FRACTIONS`) whose two-step query has the
-    smallest RMS position error on the twin. A percentage (40 for 0.4) is accepted."""
+    """Exercise 2, a prediction made before the departure study: any of :data:`SPEED_FRACTIONS` (a
+    percentage, 40 for 0.4, is accepted) earns the point. The feedback does not say which query
+    won: the study below measures it, and the student compares."""
     value, problem = number("prediction", prediction)
     if problem is not None:
         return problem
@@ -161,21 +201,9 @@ def check_best_speed_prediction(prediction) -> Feedback:
     if not match:
         return Feedback(False, f"Choose one of the study's speed fractions: {listed}.")
     (value,) = match
-    errors = two_step_errors()
-    best = min(errors, key=errors.get)
-    measured = f"Measured: {value:.0%} speed {errors[value]:.1f} deg RMS; best {best:.0%} speed {errors[best]:.1f} deg."
     note = " (Read as a percentage.)" if percent else ""
-    if value == best:
-        return Feedback(True, f"{measured} Neither the slowest nor the fastest query is easiest.{note}")
-    if value == min(SPEED_FRACTIONS):
-        return Feedback(False, f"The slowest is not the easiest: slow motion keeps the link near the stiction "
-                               f"boundary, where a small error in volts changes the speed a lot. {measured}{note}")
-    if value == max(SPEED_FRACTIONS):
-        return Feedback(False, f"The fastest query leaves the training data furthest: it is the hardest. {measured}{note}")
-    if value == 1.0:
-        return Feedback(False, "At 100 % the peaks match the training periods, but the steps' slowing down and "
-                               f"holds do not. {measured}{note}")
-    return Feedback(False, f"Not the best one. {measured}{note}")
+    return Feedback(True, f"Prediction recorded: the {value:.0%} query tracks best. Now run the study below and "
+                          f"compare; the cell after it says which query won and why.{note}")
 
 
 def solve_best_speed_prediction():
@@ -185,7 +213,8 @@ def solve_best_speed_prediction():
 
 # -- 3. widen the excitation ---------------------------------------------------------------------------
 def check_wider_excitation(excitation_options) -> Feedback:
-    """Exercise 3: options for :func:`gprpend.calibration.excitation` that leave fewer than 10 % of
+    """Exercise 3: options for :func:`gprpend.calibration.excitation`, with peaks within
+    :data:`AMPLITUDE_RANGE` and at most :data:`MAX_PERIODS` periods, that leave fewer than 10 % of
     the figure-14 query's samples flagged as outside the training data."""
     from gprpend.calibration import Excitation
 
@@ -207,7 +236,17 @@ def check_wider_excitation(excitation_options) -> Feedback:
         return Feedback(False, "That is the default excitation: widen it (more periods, a wider range of volts or "
                                "of period lengths).")
     if plan.n_periods > MAX_PERIODS:
-        return Feedback(False, f"Keep n_periods at most {MAX_PERIODS}, so the checker's calibration stays quick.")
+        return Feedback(False, f"Keep n_periods at most {MAX_PERIODS}: at most twice the default run, which is "
+                               "what a live rig's session can afford.")
+    lo, hi = AMPLITUDE_RANGE
+    if plan.amplitude[0] < lo - 1e-9:
+        return Feedback(False, f"The amplitude's low end {plan.amplitude[0]:g} V is below {lo:.2f} V: the 0.40 V "
+                               "breakaway (printed near the top); such a period barely moves the link and its "
+                               "samples are dropped. Keep the peaks within 0.40-0.60 V.")
+    if plan.amplitude[1] > hi + 1e-9:
+        return Feedback(False, f"The amplitude's high end {plan.amplitude[1]:g} V is above {hi:.2f} V: there the "
+                               "link reaches the 124 rpm limit within a period, where the volts no longer show in "
+                               "the motion. Keep the peaks within 0.40-0.60 V.")
     try:
         out = excitation_outcome(excitation_options)
     except ValueError as exc:
@@ -218,16 +257,11 @@ def check_wider_excitation(excitation_options) -> Feedback:
                 f"{out['excursion_deg']:.0f} deg.")
     if out["flagged"] < FLAG_TARGET:
         return Feedback(True, f"{measured} The query is inside the training data now. Did the error follow?")
-    hints = []
-    if plan.amplitude[1] > 0.6:
-        hints.append("above about 0.6 V the link reaches the 124 rpm limit, where the volts no longer show in the "
-                     "motion")
-    if plan.amplitude[0] < 0.40:
-        hints.append("below the 0.40 V breakaway a period barely moves the link, and its samples are dropped")
     if plan.n_periods <= Excitation().n_periods:
-        hints.append("ten periods are few: raise n_periods so more combinations of speed, acceleration and "
-                     "position are recorded")
-    advice = "; ".join(hints) if hints else "try more periods, or a wider range of period lengths"
+        advice = ("ten periods are few: raise n_periods so more combinations of speed, acceleration and position "
+                  "are recorded")
+    else:
+        advice = "use the whole 0.40-0.60 V range, or a wider range of period lengths (duration)"
     return Feedback(False, f"{measured} Target: below {FLAG_TARGET:.0%}. {advice[0].upper()}{advice[1:]}.")
 
 
@@ -236,14 +270,17 @@ def solve_wider_excitation():
 
 
 register(Exercise(
-    "derivative_cutoff", NOTEBOOK, "cutoff", 2, "the derivative cutoff (Hz) by the noise/distortion rule",
+    "derivative_cutoff", NOTEBOOK, "cutoffs", 2, "the derivative cutoff (Hz) of each encoder by the "
+    "noise/distortion rule",
     check_derivative_cutoff, solve_derivative_cutoff,
-    slip_code="cutoff = 16   # the smallest total error", slip_message="smallest total error"))
+    slip_code="cutoffs = {'motor': 32, 'output': 16}   # the smallest total error",
+    slip_message="smallest total error"))
 register(Exercise(
-    "best_speed_prediction", NOTEBOOK, "prediction", 1, "which two-step query tracks best (speed fraction)",
+    "best_speed_prediction", NOTEBOOK, "prediction", 1, "predict which two-step query tracks best (speed "
+    "fraction; any valid prediction scores)",
     check_best_speed_prediction, solve_best_speed_prediction,
-    slip_code="prediction = 0.3   # the slowest", slip_message="The slowest is not the easiest"))
+    slip_code="prediction = 0.5   # not one of the study's queries", slip_message="Choose one of"))
 register(Exercise(
     "wider_excitation", NOTEBOOK, "excitation_options", 2, "excitation options that bring the figure-14 query "
     "inside the training data", check_wider_excitation, solve_wider_excitation,
-    slip_code="excitation_options = {'amplitude': (0.45, 0.58)}", slip_message="raise n_periods"))
+    slip_code="excitation_options = {'n_periods': 40}", slip_message="at most 20"))

@@ -83,11 +83,11 @@ def test_every_figure_shows_under_the_agg_backend(path, monkeypatch):
     assert result["png_outputs"] > 0, f"{path.name}: {result['figures']} figures but no image in the outputs"
 
 
-SIMULATED_DEVICE_NOTEBOOKS = ["04_teach_by_push"]
-"""Notebooks whose live-rig path runs top to bottom on the simulated NI device today. Notebooks 03
-and 05 do not yet: 03 plays a dozen open-loop test motions in a row, whose drift carries the live
-link past its soft limits (the rig trips and refuses the next run, as it must), and 05 waits for
-the operator with input() before each live run."""
+SIMULATED_DEVICE_NOTEBOOKS = ["03_rig_calibration", "04_teach_by_push"]
+"""Notebooks whose live-rig path runs top to bottom on the simulated NI device today. Notebook 03's
+departure study plays only the queries that fit inside the soft limits and reports a trip in its
+table instead of raising. Notebook 05 does not yet: it waits for the operator with input() before
+each live run."""
 
 
 @pytest.mark.notebook

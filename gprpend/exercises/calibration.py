@@ -157,19 +157,19 @@ def _check_one_cutoff(value: float, placement: str) -> Feedback:
                            "than a tenth. Compare the noise column with a tenth of the distortion column, row by row.")
 
 
-def check_derivative_cutoff(cutoffs) -> Feedback:
+def check_derivative_cutoff(rule_cutoffs) -> Feedback:
     """Exercise 1: for each encoder placement ("motor", "output"), the highest cutoff (Hz) whose
-    acceleration noise is below a tenth of its distortion. ``cutoffs`` is a dict placement -> Hz;
-    any cutoff the printed (rounded) table allows as the highest is right."""
-    if cutoffs is None or (isinstance(cutoffs, dict) and all(v is None for v in cutoffs.values())):
-        return Feedback(False, "No answer yet: set cutoffs = {'motor': ..., 'output': ...} (Hz) and run this cell "
-                               "again.")
-    if not isinstance(cutoffs, dict) or set(cutoffs) != set(PLACEMENTS):
-        return Feedback(False, "cutoffs should be a dict with the keys 'motor' and 'output' (the table's encoder "
-                               f"column), each a cutoff in Hz; got {cutoffs!r}.")
+    acceleration noise is below a tenth of its distortion. ``rule_cutoffs`` is a dict placement ->
+    Hz; any cutoff the printed (rounded) table allows as the highest is right."""
+    if rule_cutoffs is None or (isinstance(rule_cutoffs, dict) and all(v is None for v in rule_cutoffs.values())):
+        return Feedback(False, "No answer yet: set rule_cutoffs = {'motor': ..., 'output': ...} (Hz) and run "
+                               "this cell again.")
+    if not isinstance(rule_cutoffs, dict) or set(rule_cutoffs) != set(PLACEMENTS):
+        return Feedback(False, "rule_cutoffs should be a dict with the keys 'motor' and 'output' (the table's "
+                               f"encoder column), each a cutoff in Hz; got {rule_cutoffs!r}.")
     verdicts = []
     for placement in PLACEMENTS:
-        value, problem = number(f"cutoffs['{placement}']", cutoffs[placement])
+        value, problem = number(f"rule_cutoffs['{placement}']", rule_cutoffs[placement])
         verdicts.append(problem if problem is not None else _check_one_cutoff(value, placement))
     correct = all(v.correct for v in verdicts)
     tail = (" The notebook uses the coarse encoder's cutoff (the worse case) for the real rig." if correct
@@ -270,10 +270,10 @@ def solve_wider_excitation():
 
 
 register(Exercise(
-    "derivative_cutoff", NOTEBOOK, "cutoffs", 2, "the derivative cutoff (Hz) of each encoder by the "
+    "derivative_cutoff", NOTEBOOK, "rule_cutoffs", 2, "the derivative cutoff (Hz) of each encoder by the "
     "noise/distortion rule",
     check_derivative_cutoff, solve_derivative_cutoff,
-    slip_code="cutoffs = {'motor': 32, 'output': 16}   # the smallest total error",
+    slip_code="rule_cutoffs = {'motor': 32, 'output': 16}   # the smallest total error",
     slip_message="smallest total error"))
 register(Exercise(
     "best_speed_prediction", NOTEBOOK, "prediction", 1, "predict which two-step query tracks best (speed "

@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from gprpend.calibration import (TEST_MOTIONS, Calibration, calibrate, calibrate_plant, excitation, live_placement,
-                                 periods, play_motion, record, recording_motion, steps, subset_motion,
+from gprpend.calibration import (LIVE_PERIODS, TEST_MOTIONS, Calibration, calibrate, calibrate_plant, excitation,
+                                 live_placement, periods, play_motion, record, recording_motion, steps, subset_motion,
                                  two_step_motion)
 from gprpend.checks import as_float_array, positive
 from gprpend.plants.hand import Hand, Push
@@ -306,3 +306,73 @@ def summary(seed=0) -> str:
     table = Table(("test motion", "RMS (rad)", "max (rad)", "final (rad)", "velocity RMS (rad/s)",
                    "mean std (V)", "flagged"), tuple(rows))
     return head + "\n\n" + table.to_text()
+
+
+def parameter_sources(params: TwinParameters | None = None, width: int = 100) -> str:
+    """The twin's constants grouped by where each comes from (``thesis``: stated there; ``derived``:
+    computed from thesis values; ``guess``: never measured on the real rig), one wrapped paragraph
+    per group, lines at most ``width`` characters."""
+    import textwrap
+
+    rows = TwinParameters.table(params)
+    lines = []
+    for kind in ("thesis", "derived", "guess"):
+        names = [name for name, _, _, source in rows if source.startswith(kind)]
+        lines.append(textwrap.fill(f"{kind:8s} {len(names):2d}: {', '.join(names)}", width, subsequent_indent=" " * 12))
+    return "\n".join(lines)
+
+
+def _runs(mask: np.ndarray) -> list[np.ndarray]:
+    """The sample indices of each run of True in ``mask``."""
+    index = np.flatnonzero(mask)
+    return [run for run in np.split(index, np.flatnonzero(np.diff(index) > 1) + 1) if len(run)]
+
+
+def hold_motion(result) -> list[dict]:
+    """What a played query's holds did (a :class:`~gprpend.calibration.PlayResult` whose desired
+    motion rests after its moves, as figure 14's does), one dict per hold: ``volts`` (the GP's
+    least and largest command while the link should hold still, V), ``angle_deg`` (where the link
+    was, its mean angle during the hold, deg) and ``moved_deg`` (how far it turned, deg)."""
+    holds = [h for h in _runs(result.desired.qd == 0) if h[0] > 0]  # not the start of the first move
+    if not holds:
+        raise ValueError("the query has no hold: its desired velocity is never zero after a move")
+    q = result.achieved.q
+    return [{"volts": (float(result.volts[h].min()), float(result.volts[h].max())),
+             "angle_deg": float(np.degrees(np.mean(q[h]))), "moved_deg": float(np.degrees(np.ptp(q[h])))}
+            for h in holds]
+
+
+def coast_after_trip(params: TwinParameters | None = None, speed: float = 8.0, seconds: float = 3.0) -> float:
+    """How far the twin's link turns, rad, after a trip at ``speed`` rad/s (the live rig's default
+    speed trip): at 0 V, from ``speed`` at the bottom, for ``seconds`` (0 V does not brake: only
+    friction and gravity stop it)."""
+    twin = RigTwin(params, seed=0)
+    twin.reset(angle=0.0, velocity=positive("speed", speed))
+    recording = twin.run(np.zeros(int(round(positive("seconds", seconds) * twin.sample_rate))))
+    return float(recording.angle[-1] - recording.angle[0])
+
+
+def live_plan(cal: Calibration, queries: dict, seed=0) -> tuple[Table, Calibration]:
+    """What notebook 03 plays on a live rig, in order, and how long each takes there (s).
+
+    The calibration's length is that of the bounded excitation the live rig records
+    (:data:`~gprpend.calibration.LIVE_PERIODS`), measured by recording it on a twin with
+    ``calibrate(..., bounded=True)``, which is also returned (its angles show how far a bounded
+    calibration wanders); the test motions' lengths are
+    their desired motions', from ``cal`` and ``queries`` (the departure study's). Runs the live rig
+    skips or trips on take less.
+    """
+    bounded = calibrate(RigTwin(seed=seed), seed=seed, bounded=True, excitation_options=dict(LIVE_PERIODS))
+    fs = bounded.recording.sample_rate
+    figure14, subset = two_step_motion(cal), subset_motion(cal)
+    steps_ = [("1. calibrate_plant (bounded, period by period)", "Excitation and recording",
+               len(bounded.recording) / fs),
+              ("2. figure-14 query (two steps)", "Test motions", len(figure14) / fs),
+              ("3. subset of the training run", "Test motions", len(subset) / fs),
+              (f"4. departure study, {len(queries)} queries", "Why errors grow",
+               sum(len(m) / m.sample_rate for m in queries.values())),
+              ("5. the app's Play (figure-14 query)", "The app", len(figure14) / fs)]
+    table = Table(("live run", "section", "rig time (s)"),
+                  tuple((step, section, formatted(t, "{:.1f}")) for step, section, t in steps_))
+    return table, bounded
+

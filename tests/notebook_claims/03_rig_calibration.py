@@ -5,8 +5,15 @@ from gprpend.exercises import calibration as _X
 assert numbers["largest gravity torque of the link"][0] < numbers["static friction of the gear"][0]
 assert 0.3 < breakaway < 0.5
 
+noise_out = {r["cutoff"]: r["qdd_noise"] for r in tradeoff["output"] if r["method"] == "butter"}
+distortion_out = {r["cutoff"]: r["qdd_distortion"] for r in tradeoff["output"] if r["method"] == "butter"}
 # the cutoff rule picks calibrate's default, and exercise 1 is graded against the same table
-assert chosen == C.DEFAULT_CUTOFF == _X.solve_derivative_cutoff()
+assert chosen == C.DEFAULT_CUTOFF == _X.solve_derivative_cutoff()["output"]
+assert CS.highest_clean_cutoff(tradeoff["motor"]) == _X.solve_derivative_cutoff()["motor"] > chosen
+# the rule gives up the smallest total error (16 Hz), where the noise is a quarter of the distortion
+totals = {r["cutoff"]: r["qdd_rms"] for r in tradeoff["output"] if r["method"] == "butter"}
+assert min(totals, key=totals.get) == 16
+assert 0.2 < noise_out[16] / distortion_out[16] < 0.3
 noise = {r["cutoff"]: r["qdd_noise"] for r in tradeoff["motor"] if r["method"] == "butter"}
 distortion = {r["cutoff"]: r["qdd_distortion"] for r in tradeoff["motor"] if r["method"] == "butter"}
 assert all(noise[c] < distortion[c] for c in cutoffs)  # fine encoder: distortion dominates everywhere
@@ -23,11 +30,21 @@ assert rms["two steps, 30% speed"] > rms["two steps, 40% speed"]
 speeds = {f: rms[f"two steps, {f:.0%} speed"] for f in (0.3, 0.4, 0.6, 0.8, 1.0, 1.3)}
 assert min(speeds, key=speeds.get) == _X.solve_best_speed_prediction()
 
-# wider runs bring the query inside the training data, but the error does not follow
+# wider runs bring the query inside the training data, but the error does not follow (every row)
 assert coverage[0]["flagged"] > 0.5
 assert all(r["flagged"] < 0.15 for r in coverage[1:])
-assert any(r["rms_deg"] > coverage[0]["rms_deg"] for r in coverage[1:])
+assert all(r["rms_deg"] > coverage[0]["rms_deg"] for r in coverage[1:])
 assert _X.excitation_outcome(_X.solve_wider_excitation())["flagged"] < _X.FLAG_TARGET
+# the printed longer runs are none of them an answer to exercise 3 (more than 20 periods)
+assert all(r["options"].get("n_periods", 10) > _X.MAX_PERIODS for r in coverage[1:])
+
+# the holds: in the first the GP asks for more than the breakaway, the link, far from hanging,
+# stays (gravity against the command); in the second it asks for almost 0 V and barely moves
+holds = CS.hold_motion(two)
+assert holds[0]["volts"][1] > breakaway and holds[0]["moved_deg"] < 0.5 and 45 < holds[0]["angle_deg"] < 135
+assert max(abs(v) for v in holds[1]["volts"]) < 0.1 and holds[1]["moved_deg"] < 5
+# the departure study on the twin plays every query
+assert len(done) == len(study) == len(queries)
 
 # velocity mode: errors far smaller; position and acceleration length scales much longer
 for current, velocity in mode_rms.values():
@@ -42,5 +59,8 @@ assert modes["current"]["first_stuck_s"] > 0.1 > modes["velocity"]["first_stuck_
 assert abs(modes["current"]["push_turn"]) > 0.9 * abs(modes["current"]["hand_travel"])
 assert abs(modes["velocity"]["push_turn"]) < 0.01 * abs(modes["velocity"]["hand_travel"])
 
-# the instructors' section: the default calibration wanders beyond the live rig's soft limits
+# the instructors' section: the default calibration wanders beyond the live rig's soft limits,
+# the bounded one stays well inside them; the coast after a trip is what the README says
 assert np.degrees(np.ptp(cal.motion.q)) > np.degrees(limits.max_angle)
+assert np.max(np.abs(bounded.motion.q)) < 0.5 * limits.max_angle
+assert 1.3 < coast < 2.1

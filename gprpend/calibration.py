@@ -561,11 +561,18 @@ def _inside(motion: Motion, limits) -> bool:
 
 
 def _fitting_limits(motion: Motion, limits) -> Motion:
-    """``motion``, or its mirror image about its start if only that stays inside ``limits``."""
+    """``motion``, or its mirror image about its start if only that stays inside ``limits``, or if
+    both do and the mirror image heads towards the middle of the limits (so that open-loop drift,
+    run after run, has the most room)."""
     if limits is None:
         return motion
     mirrored = Motion(motion.t, 2.0 * float(motion.q[0]) - motion.q, -motion.qd, -motion.qdd)
-    return mirrored if not _inside(motion, limits) and _inside(mirrored, limits) else motion
+    if not _inside(mirrored, limits):
+        return motion
+    if not _inside(motion, limits):
+        return mirrored
+    middle = 0.5 * (limits.min_angle + limits.max_angle)
+    return mirrored if abs(float(mirrored.q[-1]) - middle) < abs(float(motion.q[-1]) - middle) else motion
 
 
 def live_placement(plant, motion: Motion) -> tuple[Motion, str | None]:
@@ -602,8 +609,9 @@ def play_motion(plant, motion: Motion, model: VoltageModel) -> PlayResult:
 
     The plant is reset to rest at ``motion.q[0]``. A live rig cannot be moved there: the motion is
     shifted to start where the link is, and if the shifted motion would leave the rig's soft limits
-    (with :data:`LIMIT_MARGIN` to spare for coasting) but its mirror image would not, the mirror
-    image is played; the result's ``desired`` is the motion that was really asked for. The achieved
+    (with :data:`LIMIT_MARGIN` to spare for coasting) but its mirror image would not, or if both
+    fit and the mirror image ends nearer the middle of the limits, the mirror image is played; the
+    result's ``desired`` is the motion that was really asked for. The achieved
     Motion's derivatives use the same filter as the training data (``model.filter``).
     """
     if not isinstance(motion, Motion):

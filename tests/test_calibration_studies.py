@@ -2,6 +2,7 @@
 excitations against the figure-14 query."""
 
 import numpy as np
+import pytest
 
 from gprpend import calibration as C
 from gprpend.plants.twin import RigTwin
@@ -36,7 +37,8 @@ def test_drive_mode_study_shows_the_tension_between_figure3_and_teaching():
 def test_coverage_study_reports_flagged_share_and_error_of_a_fixed_query():
     cal = C.calibrate_plant(RigTwin(seed=0), seed=0)
     query = C.two_step_motion(cal)
-    rows = CS.coverage_study(query, [{}, {"n_periods": 20}])
+    rows = CS.coverage_study([{}, {"n_periods": 20}], query)
+    assert CS.coverage_study([{}]) == rows[:1]  # the default query: this one
     default = C.play_motion(RigTwin(seed=0), query, cal.model)
     assert np.isclose(rows[0]["flagged"], default.flagged_fraction)
     assert np.isclose(rows[0]["rms_deg"], np.degrees(default.errors.rms))
@@ -126,3 +128,29 @@ def test_a_trip_ends_its_own_row_and_the_study_stops_once_the_link_is_outside_th
         assert device.ao_volts == 0.0
     finally:
         rig.close()
+
+
+def test_on_the_live_rig_a_query_heads_towards_the_middle_of_the_limits_when_either_way_fits():
+    cal = C.calibrate(RigTwin(seed=0), max_points=60, seed=0)
+    device, rig = live_rig()
+    try:
+        rig.home(2.0)  # declare the link 2 rad up: the middle of +-2 pi is below it
+        motion = C.two_step_motion(step=0.2)  # goes up, and would fit either way
+        placed, reason = C.live_placement(rig, motion)
+        assert reason is None and placed.q[0] == pytest.approx(2.0, abs=1e-3) and placed.q[-1] < placed.q[0]
+        result = C.play_motion(rig, motion, cal.model)
+        assert result.desired.q[-1] < result.desired.q[0]  # the motion that was really asked for
+    finally:
+        rig.close()
+
+
+def test_rank_correlation_needs_three_played_queries_with_different_shares():
+    from gprpend.metrics import TrackingErrors
+
+    def row(flagged, rms, status="played"):
+        return {"status": status, "flagged_fraction": flagged, "errors": TrackingErrors(rms=rms, max=rms, final=rms)}
+
+    rows = [row(0.1, 1.0), row(0.5, 3.0), row(0.9, 2.0), row(0.95, 9.0, status="tripped")]
+    assert CS.rank_correlation(rows) == pytest.approx(0.5)  # ranks (1, 2, 3) against (1, 3, 2); tripped left out
+    assert CS.rank_correlation(rows[:2]) != CS.rank_correlation(rows[:2])  # NaN: two queries are too few
+    assert np.isnan(CS.rank_correlation([row(0.5, r) for r in (1.0, 2.0, 3.0)]))  # one share for all

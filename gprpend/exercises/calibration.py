@@ -219,7 +219,7 @@ def check_wider_excitation(excitation_options) -> Feedback:
     from gprpend.calibration import Excitation
 
     if excitation_options is None:
-        return Feedback(False, "No answer yet: set excitation_options to a dict, e.g. {'n_periods': 12}, and run "
+        return Feedback(False, "No answer yet: set excitation_options to a dict, e.g. {'amplitude': (0.42, 0.58)}, and run "
                                "this cell again.")
     if not isinstance(excitation_options, dict):
         return Feedback(False, f"excitation_options should be a dict of excitation settings, got "

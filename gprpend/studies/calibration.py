@@ -4,7 +4,8 @@ The core calibration (excite, record, fit, play) is :mod:`gprpend.calibration`; 
 the experiments notebook 03 shows and ``gprpend study calibration`` prints:
 
 - :func:`departure_queries` and :func:`departure_study`: test motions from inside the training data
-  to far outside it, each played, with the GP's own std as the measure of departure;
+  to far outside it, each played (on the live rig: each that fits), with the GP's own std as the
+  measure of departure; :func:`rank_correlation`, :func:`hold_motion`;
 - :func:`filter_tradeoff`, :func:`highest_clean_cutoff`: the derivative filter's noise against its
   distortion, measured on the twin, which knows the true motion;
 - :func:`departure_table`, :func:`tradeoff_table`, :func:`method_table`: their tables;
@@ -13,7 +14,9 @@ the experiments notebook 03 shows and ``gprpend study calibration`` prints:
   drive's current mode and in its velocity mode (the thesis's figure 3 against its teaching);
 - :func:`coverage_study`, :func:`coverage_table`: wider excitations against the figure-14 query:
   how much of it they bring inside the training data, and its error;
-- :func:`summary`: the test motions' errors after a calibration of the twin.
+- :func:`summary`: the test motions' errors after a calibration of the twin;
+- for the notebook's instructors' section: :func:`parameter_sources`, :func:`coast_after_trip`
+  and :func:`live_plan` (what the live rig plays, and for how long).
 """
 
 from __future__ import annotations
@@ -76,6 +79,20 @@ def departure_study(plant, cal: Calibration, motions: dict) -> list[dict]:
 def played(rows: list[dict]) -> list[dict]:
     """The rows of :func:`departure_study` whose motion was played (all of them on the twin)."""
     return [r for r in rows if r.get("status", "played") == "played"]
+
+
+def rank_correlation(rows: list[dict]) -> float:
+    """Spearman's rank correlation between the played queries' flagged share and their RMS error
+    (1: ordering the queries by flagged share orders them by error too); NaN when fewer than three
+    were played or either column is constant (the live rig may play only a few)."""
+    from scipy.stats import spearmanr
+
+    done = played(rows)
+    flagged = [r["flagged_fraction"] for r in done]
+    errors = [r["errors"].rms for r in done]
+    if len(done) < 3 or np.ptp(flagged) == 0 or np.ptp(errors) == 0:
+        return float("nan")
+    return float(spearmanr(flagged, errors).statistic)
 
 
 def departure_queries(cal: Calibration, fractions=(0.3, 0.4, 0.6, 0.8, 1.0, 1.3)) -> dict:
@@ -260,17 +277,21 @@ def drive_mode_study(seed=0, push_rate: float = -1.5, push_duration: float = 1.0
 
 def drive_mode_table(rows: list[dict]) -> Table:
     """:func:`drive_mode_study`'s rows, angles in degrees."""
-    return Table(("drive mode", "period (s)", "stuck at first start (s)", "share at constant rate",
-                  "push: link turned (deg)", "hand's travel (deg)"),
+    return Table(("drive mode", "period (s)", "stuck at first start (s)", "at constant rate",
+                  "link pushed (deg)", "hand travel (deg)"),
                  tuple((r["mode"], formatted(r["period_s"], "{:.2f}"), formatted(r["first_stuck_s"], "{:.2f}"),
                         formatted(r["constant_share"], "{:.0%}"), formatted(np.degrees(r["push_turn"]), "{:+.1f}"),
                         formatted(np.degrees(r["hand_travel"]), "{:+.1f}")) for r in rows))
 
 
-def coverage_study(query, options_list, seed=0) -> list[dict]:
+def coverage_study(options_list, query=None, seed=0) -> list[dict]:
     """Calibrate a twin with each excitation of ``options_list`` (dicts for :func:`calibrate_plant`)
-    and play the fixed ``query`` Motion: rows of ``options``, ``flagged`` (share of the query outside
-    the training data), ``rms_deg`` and ``excursion_deg`` (the training run's range of angles)."""
+    and play the fixed ``query`` Motion (default: the figure-14 query of the twin's default
+    calibration, whatever plant the notebook uses): rows of ``options``, ``flagged`` (share of the
+    query outside the training data), ``rms_deg`` and ``excursion_deg`` (the training run's range
+    of angles)."""
+    if query is None:
+        query = two_step_motion(calibrate_plant(RigTwin(seed=seed), seed=seed))
     rows = []
     for options in options_list:
         cal = calibrate_plant(RigTwin(seed=seed), seed=seed, **dict(options))

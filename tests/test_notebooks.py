@@ -84,12 +84,15 @@ def test_every_figure_shows_under_the_agg_backend(path, monkeypatch):
 
 
 SIMULATED_DEVICE_NOTEBOOKS = [
+    "03_rig_calibration",
     "04_teach_by_push",
     "05_gpr_vs_pd",
 ]
-"""Notebooks whose live-rig path runs top to bottom on the simulated NI device. Notebook 05 runs one
-live run per cell, each refused unless the link is at the run's start; on the simulated device a
-line in each cell turns the simulated link back, as the instructor's hand does on the real rig."""
+"""Notebooks whose live-rig path runs top to bottom on the simulated NI device (every notebook with a
+live path). Notebook 03's departure study plays only the queries that fit inside the soft limits and
+reports a trip in its table instead of raising. Notebook 05 runs one live run per cell, each refused
+unless the link is at the run's start; on the simulated device a line in each cell turns the
+simulated link back, as the instructor's hand does on the real rig."""
 
 
 @pytest.mark.notebook

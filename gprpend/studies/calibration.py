@@ -4,7 +4,8 @@ The core calibration (excite, record, fit, play) is :mod:`gprpend.calibration`; 
 the experiments notebook 03 shows and ``gprpend study calibration`` prints:
 
 - :func:`departure_queries` and :func:`departure_study`: test motions from inside the training data
-  to far outside it, each played, with the GP's own std as the measure of departure;
+  to far outside it, each played (on the live rig: each that fits), with the GP's own std as the
+  measure of departure; :func:`rank_correlation`, :func:`hold_motion`;
 - :func:`filter_tradeoff`, :func:`highest_clean_cutoff`: the derivative filter's noise against its
   distortion, measured on the twin, which knows the true motion;
 - :func:`departure_table`, :func:`tradeoff_table`, :func:`method_table`: their tables;
@@ -13,15 +14,18 @@ the experiments notebook 03 shows and ``gprpend study calibration`` prints:
   drive's current mode and in its velocity mode (the thesis's figure 3 against its teaching);
 - :func:`coverage_study`, :func:`coverage_table`: wider excitations against the figure-14 query:
   how much of it they bring inside the training data, and its error;
-- :func:`summary`: the test motions' errors after a calibration of the twin.
+- :func:`summary`: the test motions' errors after a calibration of the twin;
+- for the notebook's instructors' section: :func:`parameter_sources`, :func:`coast_after_trip`
+  and :func:`live_plan` (what the live rig plays, and for how long).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from gprpend.calibration import (TEST_MOTIONS, Calibration, calibrate, calibrate_plant, excitation, periods,
-                                 play_motion, record, recording_motion, steps, subset_motion, two_step_motion)
+from gprpend.calibration import (LIVE_PERIODS, TEST_MOTIONS, Calibration, calibrate, calibrate_plant, excitation,
+                                 live_placement, periods, play_motion, record, recording_motion, steps, subset_motion,
+                                 two_step_motion)
 from gprpend.checks import as_float_array, positive
 from gprpend.plants.hand import Hand, Push
 from gprpend.plants.twin import RigTwin, TwinParameters
@@ -29,16 +33,66 @@ from gprpend.signals import derivative_errors
 from gprpend.tables import Table, formatted
 
 def departure_study(plant, cal: Calibration, motions: dict) -> list[dict]:
-    """Play each named motion; return rows of name, RMS error (rad), mean and max GP std (V), flagged fraction.
+    """Play each named motion; return one row per motion, in order (see below for the keys).
 
     The thesis's closing observation - errors grow as the query departs from the training data -
     measured: the GP std is the model's own measure of that departure.
+
+    On a plant whose state can be set (the twin) every motion is played from its own start. On one
+    that cannot (the live rig, simulated or not) each starts where the link is now, as
+    :func:`~gprpend.calibration.play_motion` places it, and is played only if
+    :func:`~gprpend.calibration.live_placement` passes it (inside the soft limits with a margin,
+    below most of the speed trip); otherwise its row is ``"skipped"`` with the reason. A
+    :class:`~gprpend.plants.daq.RigTripped` ends that motion's row as ``"tripped"`` with the trip's
+    reason; if the link then rests outside the soft limits (the rig refuses every run until it is
+    back inside), the remaining rows are ``"not run"`` and the study stops.
+
+    Rows: ``motion`` (name), ``status`` (``"played"``, ``"skipped"``, ``"tripped"``, ``"not
+    run"``), ``note`` (why, "" when played), ``duration_s`` (the motion's length, s), ``errors``
+    (None unless played) and, for played rows, the other numbers of
+    :meth:`~gprpend.calibration.PlayResult.summary`: ``errors`` (rad), ``velocity_rms_error``
+    (rad/s), ``mean_std`` and ``max_std`` (V), ``flagged_fraction``.
     """
-    rows = []
+    from gprpend.plants.daq import RigTripped
+
+    rows, stopped = [], None
     for name, motion in motions.items():
-        result = play_motion(plant, motion, cal.model)
-        rows.append({"motion": name, **result.summary()})
+        row = {"motion": name, "status": "played", "note": "", "errors": None,
+               "duration_s": float(len(motion) / motion.sample_rate)}
+        reason = stopped or live_placement(plant, motion)[1]
+        if reason is not None:
+            rows.append({**row, "status": "not run" if stopped else "skipped", "note": reason})
+            continue
+        try:
+            result = play_motion(plant, motion, cal.model)
+        except RigTripped as trip:
+            rows.append({**row, "status": "tripped", "note": trip.reason})
+            limits, angle = plant.limits, float(plant.angle)
+            if not limits.min_angle <= angle <= limits.max_angle:
+                stopped = (f"study stopped: after the trip the link rests at {np.degrees(angle):+.0f} deg, outside "
+                           f"the soft limits; turn it back inside by hand (or rig.home()) and run the cell again")
+            continue
+        rows.append({**row, **result.summary()})
     return rows
+
+
+def played(rows: list[dict]) -> list[dict]:
+    """The rows of :func:`departure_study` whose motion was played (all of them on the twin)."""
+    return [r for r in rows if r.get("status", "played") == "played"]
+
+
+def rank_correlation(rows: list[dict]) -> float:
+    """Spearman's rank correlation between the played queries' flagged share and their RMS error
+    (1: ordering the queries by flagged share orders them by error too); NaN when fewer than three
+    were played or either column is constant (the live rig may play only a few)."""
+    from scipy.stats import spearmanr
+
+    done = played(rows)
+    flagged = [r["flagged_fraction"] for r in done]
+    errors = [r["errors"].rms for r in done]
+    if len(done) < 3 or np.ptp(flagged) == 0 or np.ptp(errors) == 0:
+        return float("nan")
+    return float(spearmanr(flagged, errors).statistic)
 
 
 def departure_queries(cal: Calibration, fractions=(0.3, 0.4, 0.6, 0.8, 1.0, 1.3)) -> dict:
@@ -62,12 +116,42 @@ def departure_queries(cal: Calibration, fractions=(0.3, 0.4, 0.6, 0.8, 1.0, 1.3)
 
 
 def departure_table(rows: list[dict]) -> Table:
-    """:func:`departure_study`'s rows: flagged share, mean GP std (V), RMS and final position error
-    (deg, as the figures show them)."""
-    return Table(("query", "flagged", "mean std (V)", "RMS error (deg)", "final error (deg)"),
-                 tuple((r["motion"], formatted(r["flagged_fraction"], "{:.0%}"), formatted(r["mean_std"], "{:.4f}"),
-                        formatted(np.degrees(r["errors"].rms), "{:.1f}"),
-                        formatted(np.degrees(r["errors"].final), "{:+.1f}")) for r in rows))
+    """:func:`departure_study`'s rows: the query's length (s), flagged share, mean GP std (V), RMS
+    and final position error (deg, as the figures show them), and what happened (played, or a
+    number that :func:`departure_notes` explains)."""
+    notes = _note_numbers(rows)
+
+    def numbers(r):
+        if r.get("errors") is None:
+            return ("-",) * 4
+        return (formatted(r["flagged_fraction"], "{:.0%}"), formatted(r["mean_std"], "{:.4f}"),
+                formatted(np.degrees(r["errors"].rms), "{:.1f}"), formatted(np.degrees(r["errors"].final), "{:+.1f}"))
+
+    return Table(("query", "length (s)", "flagged", "mean std (V)", "RMS error (deg)", "final error (deg)", "run"),
+                 tuple((r["motion"], formatted(r.get("duration_s", float("nan")), "{:.1f}"), *numbers(r),
+                        r.get("status", "played") + (f" ({notes[i]})" if i in notes else ""))
+                       for i, r in enumerate(rows)))
+
+
+def _note_numbers(rows) -> dict[int, int]:
+    """Row index -> note number, for the rows with a note (numbered in order; one number per text)."""
+    numbers: dict[str, int] = {}
+    for r in rows:
+        if r.get("note"):
+            numbers.setdefault(r["note"], len(numbers) + 1)
+    return {i: numbers[r["note"]] for i, r in enumerate(rows) if r.get("note")}
+
+
+def departure_notes(rows: list[dict], width: int = 100) -> str:
+    """The notes of :func:`departure_table`: why each query that was not played was skipped, tripped
+    or not run, one numbered paragraph each, wrapped to ``width`` characters ("" if all were played)."""
+    import textwrap
+
+    notes = {}
+    for i, n in _note_numbers(rows).items():
+        notes.setdefault(n, (rows[i]["note"], []))[1].append(rows[i]["motion"])
+    return "\n".join(textwrap.fill(f"({n}) {', '.join(names)}: {note}", width, subsequent_indent="    ")
+                     for n, (note, names) in notes.items())
 
 
 def filter_tradeoff(volts, cutoffs=(2, 4, 8, 16, 32, 64), placements=("motor", "output"), order: int = 4,
@@ -193,17 +277,21 @@ def drive_mode_study(seed=0, push_rate: float = -1.5, push_duration: float = 1.0
 
 def drive_mode_table(rows: list[dict]) -> Table:
     """:func:`drive_mode_study`'s rows, angles in degrees."""
-    return Table(("drive mode", "period (s)", "stuck at first start (s)", "share at constant rate",
-                  "push: link turned (deg)", "hand's travel (deg)"),
+    return Table(("drive mode", "period (s)", "stuck at first start (s)", "at constant rate",
+                  "link pushed (deg)", "hand travel (deg)"),
                  tuple((r["mode"], formatted(r["period_s"], "{:.2f}"), formatted(r["first_stuck_s"], "{:.2f}"),
                         formatted(r["constant_share"], "{:.0%}"), formatted(np.degrees(r["push_turn"]), "{:+.1f}"),
                         formatted(np.degrees(r["hand_travel"]), "{:+.1f}")) for r in rows))
 
 
-def coverage_study(query, options_list, seed=0) -> list[dict]:
+def coverage_study(options_list, query=None, seed=0) -> list[dict]:
     """Calibrate a twin with each excitation of ``options_list`` (dicts for :func:`calibrate_plant`)
-    and play the fixed ``query`` Motion: rows of ``options``, ``flagged`` (share of the query outside
-    the training data), ``rms_deg`` and ``excursion_deg`` (the training run's range of angles)."""
+    and play the fixed ``query`` Motion (default: the figure-14 query of the twin's default
+    calibration, whatever plant the notebook uses): rows of ``options``, ``flagged`` (share of the
+    query outside the training data), ``rms_deg`` and ``excursion_deg`` (the training run's range
+    of angles)."""
+    if query is None:
+        query = two_step_motion(calibrate_plant(RigTwin(seed=seed), seed=seed))
     rows = []
     for options in options_list:
         cal = calibrate_plant(RigTwin(seed=seed), seed=seed, **dict(options))
@@ -239,3 +327,73 @@ def summary(seed=0) -> str:
     table = Table(("test motion", "RMS (rad)", "max (rad)", "final (rad)", "velocity RMS (rad/s)",
                    "mean std (V)", "flagged"), tuple(rows))
     return head + "\n\n" + table.to_text()
+
+
+def parameter_sources(params: TwinParameters | None = None, width: int = 100) -> str:
+    """The twin's constants grouped by where each comes from (``thesis``: stated there; ``derived``:
+    computed from thesis values; ``guess``: never measured on the real rig), one wrapped paragraph
+    per group, lines at most ``width`` characters."""
+    import textwrap
+
+    rows = TwinParameters.table(params)
+    lines = []
+    for kind in ("thesis", "derived", "guess"):
+        names = [name for name, _, _, source in rows if source.startswith(kind)]
+        lines.append(textwrap.fill(f"{kind:8s} {len(names):2d}: {', '.join(names)}", width, subsequent_indent=" " * 12))
+    return "\n".join(lines)
+
+
+def _runs(mask: np.ndarray) -> list[np.ndarray]:
+    """The sample indices of each run of True in ``mask``."""
+    index = np.flatnonzero(mask)
+    return [run for run in np.split(index, np.flatnonzero(np.diff(index) > 1) + 1) if len(run)]
+
+
+def hold_motion(result) -> list[dict]:
+    """What a played query's holds did (a :class:`~gprpend.calibration.PlayResult` whose desired
+    motion rests after its moves, as figure 14's does), one dict per hold: ``volts`` (the GP's
+    least and largest command while the link should hold still, V), ``angle_deg`` (where the link
+    was, its mean angle during the hold, deg) and ``moved_deg`` (how far it turned, deg)."""
+    holds = [h for h in _runs(result.desired.qd == 0) if h[0] > 0]  # not the start of the first move
+    if not holds:
+        raise ValueError("the query has no hold: its desired velocity is never zero after a move")
+    q = result.achieved.q
+    return [{"volts": (float(result.volts[h].min()), float(result.volts[h].max())),
+             "angle_deg": float(np.degrees(np.mean(q[h]))), "moved_deg": float(np.degrees(np.ptp(q[h])))}
+            for h in holds]
+
+
+def coast_after_trip(params: TwinParameters | None = None, speed: float = 8.0, seconds: float = 3.0) -> float:
+    """How far the twin's link turns, rad, after a trip at ``speed`` rad/s (the live rig's default
+    speed trip): at 0 V, from ``speed`` at the bottom, for ``seconds`` (0 V does not brake: only
+    friction and gravity stop it)."""
+    twin = RigTwin(params, seed=0)
+    twin.reset(angle=0.0, velocity=positive("speed", speed))
+    recording = twin.run(np.zeros(int(round(positive("seconds", seconds) * twin.sample_rate))))
+    return float(recording.angle[-1] - recording.angle[0])
+
+
+def live_plan(cal: Calibration, queries: dict, seed=0) -> tuple[Table, Calibration]:
+    """What notebook 03 plays on a live rig, in order, and how long each takes there (s).
+
+    The calibration's length is that of the bounded excitation the live rig records
+    (:data:`~gprpend.calibration.LIVE_PERIODS`), measured by recording it on a twin with
+    ``calibrate(..., bounded=True)``, which is also returned (its angles show how far a bounded
+    calibration wanders); the test motions' lengths are
+    their desired motions', from ``cal`` and ``queries`` (the departure study's). Runs the live rig
+    skips or trips on take less.
+    """
+    bounded = calibrate(RigTwin(seed=seed), seed=seed, bounded=True, excitation_options=dict(LIVE_PERIODS))
+    fs = bounded.recording.sample_rate
+    figure14, subset = two_step_motion(cal), subset_motion(cal)
+    steps_ = [("1. calibrate_plant (bounded, period by period)", "Excitation and recording",
+               len(bounded.recording) / fs),
+              ("2. figure-14 query (two steps)", "Test motions", len(figure14) / fs),
+              ("3. subset of the training run", "Test motions", len(subset) / fs),
+              (f"4. departure study, {len(queries)} queries", "Why errors grow",
+               sum(len(m) / m.sample_rate for m in queries.values())),
+              ("5. the app's Play (figure-14 query)", "The app", len(figure14) / fs)]
+    table = Table(("live run", "section", "rig time (s)"),
+                  tuple((step, section, formatted(t, "{:.1f}")) for step, section, t in steps_))
+    return table, bounded
+

@@ -9,6 +9,7 @@ from gprpend import feedback as fb
 from gprpend.studies import feedback as fbs
 from gprpend.motion import Motion, quintic, steps
 from gprpend.plants import spec
+from gprpend.plants.daq import RigNotAtStart
 from gprpend.plants.pendulum import Pendulum
 from gprpend.plants.twin import RigTwin, TwinParameters
 from gprpend.recording import Recording

@@ -87,11 +87,7 @@ def rig_calibration(ctx) -> None:
     ctx.figure("drive_modes", viz.drive_mode_figure(modes),
                "Figure 3 against teaching: the first training period in each drive mode, and the link's angle "
                "while the hand pushes it at 0 V, beside the hand's own travel.")
-    ctx.table("drive_modes", Table(("drive mode", "period (s)", "stuck at first start (s)", "share at constant rate",
-                                    "push: link turned (deg)", "hand's travel (deg)"),
-                                   [(r["mode"], r["period_s"], r["first_stuck_s"], r["constant_share"],
-                                     float(np.degrees(r["push_turn"])), float(np.degrees(r["hand_travel"])))
-                                    for r in modes]),
+    ctx.table("drive_modes", study.drive_mode_table(modes),
               "Figure 3 against teaching: in velocity mode the twin looks like the thesis's figure 3 (no "
               "sticking, mostly constant rate) but its speed loop holds the link against the hand's push; in "
               "current mode the hand moves it.")

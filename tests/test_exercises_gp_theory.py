@@ -57,25 +57,64 @@ def test_landscape_reading_guides_bad_input():
 
 
 # -- ARD ------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("answer", ["longer", " Longer ", "'longer'"])
-def test_ard_longer_is_right(answer):
+@pytest.mark.parametrize("answer", [("x2", "x0", "x1"), ["X2", " x0", "'x1'"], "x2, x0, x1", "x2 x0 x1"])
+def test_ard_order_sine_line_ignored_is_right(answer):
     fb = exercises.check("ard_prediction", answer)
-    assert fb.correct and "bound" in fb.message
+    assert fb.correct and "bound" in fb.message and "never turns" in fb.message
 
 
-@pytest.mark.parametrize("answer, hint", [("shorter", "very relevant input"), ("same", "on its own"),
-                                          ("zero", "not one of the choices"), (3, "should be a string"),
-                                          (None, "No answer yet")])
+@pytest.mark.parametrize("answer, hint", [
+    (("x0", "x2", "x1"), "not how steep it is"),        # the line first: steepness taken for wiggle
+    (("x1", "x0", "x2"), "longest first"),
+    (("x2", "x1", "x0"), "x1 comes last"),
+    (("x1", "x2", "x0"), "x1 comes last"),
+    (("x0", "x1", "x2"), "x1 comes last"),
+    (("x2", "x0"), "exactly once"),
+    (("x2", "x2", "x1"), "exactly once"),
+    ("longer", "exactly once"),
+    (3, "should be three names"),
+    ((2, 0, 1), "should be three names"),
+    (None, "No answer yet"),
+])
 def test_ard_slips_and_bad_input_are_named(answer, hint):
     fb = exercises.check("ard_prediction", answer)
-    assert not fb and hint in fb.message
+    assert not fb and hint in fb.message, fb.message
 
 
-def test_the_ard_answer_is_what_the_notebook_measures():
-    X2, y2 = theory.ard_data(80, seed=0)
-    ls = GaussianProcess().fit(X2, y2).kernel.length_scale
-    assert ls[1] > 100 * ls[0]
-    assert gp_theory.solve_ard_prediction() == "longer"
+def test_the_ard_order_is_what_the_notebook_measures():
+    X3, y3 = theory.ard_data(80, seed=0)
+    ls = GaussianProcess().fit(X3, y3).kernel.length_scale
+    assert tuple(np.array(gp_theory.ARD_INPUTS)[np.argsort(ls)]) == gp_theory.ARD_ORDER
+    assert ls[1] > 100 * ls[0] and ls[0] > 4 * ls[2]     # the bound is far beyond the line's
+    assert gp_theory.solve_ard_prediction() == gp_theory.ARD_ORDER
+
+
+# -- how far is far ---------------------------------------------------------------------------------
+def test_forget_distance_is_where_the_correlation_is_one_percent():
+    d = gp_theory.forget_distance_reference()
+    ell = exercises.posterior_exercise()["length_scale"]
+    assert math.exp(-0.5 * (d / ell) ** 2) == pytest.approx(0.01)
+    fb = exercises.check("forget_distance", d)
+    assert fb.correct and "three significant" not in fb.message
+    assert exercises.check("forget_distance", round(d, 2)).correct
+    assert exercises.check("forget_distance", np.array([d])).correct
+
+
+@pytest.mark.parametrize("answer, hint", [
+    (2.43 + 2.3, "position x*"),
+    (math.sqrt(2 * math.log(100)), "in length scales"),
+    (0.8 * math.sqrt(math.log(100)), "missing the 1/2"),
+    (math.sqrt(2 * math.log(100) * 0.8), "not squared"),
+    (1.6, "log10"),
+    (2 * 0.8 * math.log(100), "d squared"),
+    (2.36, "only precision is off"),
+    (1.0, "natural log of both sides"),
+    (None, "No answer yet"),
+    ((1.0, 2.0), "one number"),
+])
+def test_forget_distance_slips_are_named(answer, hint):
+    fb = exercises.check("forget_distance", answer)
+    assert not fb and hint in fb.message, fb.message
 
 
 # -- far from the data ------------------------------------------------------------------------------
@@ -124,7 +163,7 @@ def test_far_from_data_guides_bad_input():
 # -- registration -----------------------------------------------------------------------------------
 def test_each_new_exercise_is_registered_for_notebook_01_and_its_slip_is_caught():
     names = [e.name for e in exercises.all_exercises("01_gpr_theory")]
-    for name in ("landscape_reading", "ard_prediction", "far_from_data"):
+    for name in ("landscape_reading", "ard_prediction", "far_from_data", "forget_distance"):
         assert name in names
         ex = exercises.get(name)
         assert ex.grade(ex.solution()) == ex.points

@@ -59,8 +59,8 @@ def test_lml_landscape_figure_reads_cleanly_with_and_without_the_star(toy, with_
 
 
 def test_ard_figure_reads_cleanly():
-    X2, y2 = theory.ard_data(80, seed=0)
-    assert_readable(figs.ard_figure(GaussianProcess().fit(X2, y2), ["x0 (matters)", "x1 (irrelevant)"]))
+    X3, y3 = theory.ard_data(80, seed=0)
+    assert_readable(figs.ard_figure(GaussianProcess().fit(X3, y3), ["x0 (line)", "x1 (ignored)", "x2 (sine)"]))
 
 
 def test_extrapolation_figure_reads_cleanly_and_marks_the_training_inputs(toy):

@@ -29,3 +29,26 @@ def test_describe_landscape_reports_the_gaps_below_the_peak():
     assert lines[2].endswith("length scale 32 and noise variance 0.0001: 50001")
     with pytest.raises(ValueError, match="lml must have shape"):
         theory.describe_landscape(1.0, [0.1, 1, 10], [1e-4, 3.2], lml)
+
+
+def test_forgetting_table_shows_the_correlation_and_the_std_returning_to_the_prior():
+    from gprpend import exercises
+    from gprpend.gp import GaussianProcess, SquaredExponential
+
+    ex = exercises.posterior_exercise()
+    gp = GaussianProcess(kernel=SquaredExponential(0.8, 1.5), noise_variance=0.05, normalize_x=False,
+                         normalize_y=False, optimize=False).fit(ex["X"], ex["y"])
+    table = theory.forgetting_table(gp, 2.3, [0.0, 0.8, 2.4], 0.8)
+    assert table.column("in length scales") == pytest.approx([0.0, 1.0, 3.0])
+    assert table.column("correlation with x_last") == pytest.approx([1.0, np.exp(-0.5), np.exp(-4.5)])
+    share = table.column("posterior std / prior std")
+    assert share[0] < 25 and share[0] < share[1] < share[2] and share[2] > 99.9   # percent
+    assert "x = 2.3" in table.title and "%" in str(table)
+    with pytest.raises(ValueError, match="distances"):
+        theory.forgetting_table(gp, 2.3, [-1.0], 0.8)
+
+
+def test_ard_data_has_three_inputs_and_ignores_the_second():
+    X, y = theory.ard_data(50, noise_std=0.0, seed=3)
+    assert X.shape == (50, 3) and np.all(np.abs(X) <= 2)
+    np.testing.assert_allclose(y, 0.5 * X[:, 0] + np.sin(2 * X[:, 2]))

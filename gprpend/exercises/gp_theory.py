@@ -1,6 +1,6 @@
 """Notebook 01's exercises: the prediction equations and the log marginal likelihood by hand (section 8),
-reading the hyperparameters off the LML landscape (section 4), predicting what ARD does to an
-irrelevant input (section 5) and what the GP says far from the data (section 6).
+reading the hyperparameters off the LML landscape (section 4), predicting the order of three ARD
+length scales (section 5), what the GP says far from the data and how far "far" is (section 6).
 
 The numbers to work with come from :func:`posterior_exercise`; the reference answers from
 :class:`gprpend.gp.GaussianProcess`. Each checker names the usual slips: a missing noise term, a
@@ -20,7 +20,7 @@ NOTEBOOK = "01_gpr_theory"
 
 
 def posterior_exercise() -> dict:
-    """The numbers for exercises 1 and 2: five training points, three query points, hyperparameters.
+    """The numbers for sections 6 and 8: five training points, three query points, hyperparameters.
 
     Keys: ``X`` (5, 1), ``y`` (5,), ``Xq`` (3, 1), ``length_scale``, ``signal_variance``,
     ``noise_variance``. The kernel is the Appendix's squared exponential with a signal variance:
@@ -191,7 +191,7 @@ def solve_log_marginal_likelihood():
 
 
 register(Exercise(
-    "posterior_mean", NOTEBOOK, "mean", 2, "the posterior mean at the three query points",
+    "posterior_mean", NOTEBOOK, "mean", 1, "the posterior mean at the three query points",
     check_posterior_mean, solve_posterior_mean,
     slip_code=("ex = exercises.posterior_exercise()\n"
                "k = lambda A, B: ex['signal_variance'] * np.exp(-0.5 * (A - B.T) ** 2 / ex['length_scale'] ** 2)\n"
@@ -277,36 +277,60 @@ def solve_landscape_reading():
     return (2.0, 0.02)
 
 
-# -- section 5's exercise: predict what ARD does to an irrelevant input --------------------------------------
-ARD_CHOICES = ("shorter", "same", "longer")
+# -- section 5's exercise: predict the order of the learned ARD length scales --------------------------------
+ARD_INPUTS = ("x0", "x1", "x2")
+ARD_ORDER = ("x2", "x0", "x1")
+"""The learned length scales of section 5's data (``y = 0.5 x0 + sin(2 x2) + noise``, x1 unused),
+shortest first: the sine turns over every pi/2 in x2 (about 1.3), the straight line in x0 never turns
+(about 10), and nothing changes along x1 (at the optimizer's bound, about 1000).
+``tests/test_exercises_gp_theory.py`` checks the order against the fit."""
+
+
+def _names(value) -> list[str] | None:
+    """``value`` as a list of input names: a sequence of strings, or one string like "x2, x0, x1"."""
+    if isinstance(value, str):
+        value = value.replace(",", " ").split()
+    try:
+        items = list(value)
+    except TypeError:
+        return None
+    if not all(isinstance(v, str) for v in items):
+        return None
+    return [v.strip().strip("'\"").lower() for v in items]
 
 
 def check_ard_prediction(prediction) -> Feedback:
-    """Section 5: will x1's learned length scale (y ignores x1) be shorter than, the same as, or longer
-    than x0's?"""
+    """Section 5: the three inputs in the order of their learned length scales, shortest first."""
+    choices = ", ".join(map(repr, ARD_INPUTS))
     if prediction is None:
-        return Feedback(False, "No answer yet: set ard_prediction to one of " + ", ".join(map(repr, ARD_CHOICES))
-                               + " and run this cell again.")
-    if not isinstance(prediction, str):
-        return Feedback(False, f"ard_prediction should be a string, one of {', '.join(map(repr, ARD_CHOICES))}; "
+        return Feedback(False, "No answer yet: set ard_prediction to the three input names, shortest length "
+                               "scale first, for example ('x0', 'x1', 'x2'), and run this cell again.")
+    names = _names(prediction)
+    if names is None:
+        return Feedback(False, f"ard_prediction should be three names ({choices}) in a tuple or list; "
                                f"got {type(prediction).__name__}.")
-    answer = prediction.strip().strip("'\"").lower()
-    if answer not in ARD_CHOICES:
-        return Feedback(False, f"{prediction!r} is not one of the choices: {', '.join(map(repr, ARD_CHOICES))}.")
-    if answer == "longer":
-        return Feedback(True, "y does not change along x1, so a flat direction fits it, and the complexity "
-                              "term of the LML rewards the flattest: the length scale of x1 grows until the "
-                              "optimizer's bound stops it. A long length scale reads as 'this input does not matter'.")
-    if answer == "shorter":
-        return Feedback(False, "A short length scale says the output changes quickly as x1 moves: that is what a "
-                               "very relevant input looks like. Here y does not depend on x1 at all.")
-    return Feedback(False, "ARD learns each input's length scale on its own, from the data; nothing ties x1's to "
-                           "x0's. Ask what length scale describes a function that is flat along x1.")
+    if sorted(names) != sorted(ARD_INPUTS):
+        return Feedback(False, f"Give each of {choices} exactly once, shortest length scale first; got {names}.")
+    order = tuple(names)
+    if order == ARD_ORDER:
+        return Feedback(True, "The sine in x2 turns over every pi/2, so it needs a short length scale; the "
+                              "line in x0 never turns, so the SE kernel describes it with a long one, although "
+                              "y depends on x0 as much as on x2; nothing changes along x1, so its length scale "
+                              "grows until the optimizer's bound stops it.")
+    if order == ARD_ORDER[::-1]:
+        return Feedback(False, "That is the order longest first: the exercise asks for the shortest first.")
+    if order[-1] != "x1":
+        return Feedback(False, "y ignores x1: a function that is flat along x1 is best described by a length "
+                               "scale as long as the optimizer allows, longer than that of any input y "
+                               "depends on. x1 comes last.")
+    return Feedback(False, "A length scale is the distance over which the function turns into something new, "
+                           "not how steep it is. The line 0.5 x0 is steep but never bends; the sine in x2 "
+                           "bends every pi/2. Which of the two needs the shorter length scale?")
 
 
 def solve_ard_prediction():
-    """An input the output ignores is best described as 'changes only over very long distances'."""
-    return "longer"
+    """Shortest first: the sine (x2) bends every pi/2; the line (x0) never bends; y ignores x1."""
+    return ("x2", "x0", "x1")
 
 
 # -- section 6's exercise: predict the mean and std far from the data ----------------------------------------
@@ -373,20 +397,75 @@ def solve_far_from_data():
     return (mean, np.sqrt(var))
 
 
+# -- section 6's second exercise: how far is far? ----------------------------------------------------------
+FORGET_CORRELATION = 0.01
+"""Section 6b's threshold: the kernel correlation k(x*, x) / sf2 below which x* has 'forgotten' x."""
+
+
+def forget_distance_reference(exercise: dict | None = None) -> float:
+    """The distance |x* - x| at which the SE correlation ``exp(-d^2 / (2 l^2))`` falls to 1 %:
+    ``d = l sqrt(2 ln 100)``, in x's units (about 3 length scales)."""
+    ex = exercise or posterior_exercise()
+    return ex["length_scale"] * math.sqrt(2.0 * math.log(1.0 / FORGET_CORRELATION))
+
+
+def check_forget_distance(distance, exercise: dict | None = None) -> Feedback:
+    """Section 6b: the distance beyond the last training input at which the correlation falls to 1 %."""
+    ex = exercise or posterior_exercise()
+    value, problem = number("forget", distance)
+    if problem is not None:
+        return problem
+    ell, last = ex["length_scale"], float(np.max(ex["X"]))
+    reference = forget_distance_reference(ex)
+    verdict = right(value, reference, f"exp(-d^2 / (2 l^2)) = 0.01 gives d = l sqrt(2 ln 100) = "
+                                      f"{reference / ell:.2f} length scales = {reference:.3f}: about three "
+                                      "length scales beyond the data, the GP has forgotten them.")
+    if verdict is not None:
+        return verdict
+    log100 = math.log(1.0 / FORGET_CORRELATION)
+    slips = [(reference + last, f"That is the position x* = {last:g} + d; the exercise asks for the distance d "
+                                f"beyond the last training input."),
+             (reference / ell, "That is the distance in length scales; give it in x's units (multiply by l)."),
+             (ell * math.sqrt(log100), "Your kernel is missing the 1/2: the correlation is exp(-d^2 / (2 l^2))."),
+             (math.sqrt(2.0 * log100 * ell), "The length scale is not squared: the correlation is "
+                                             "exp(-d^2 / (2 l^2)), not exp(-d^2 / (2 l))."),
+             (ell * math.sqrt(2.0 * math.log10(1.0 / FORGET_CORRELATION)),
+              "That used log10: solving exp(...) = 0.01 needs the natural log, ln 100 = 4.61."),
+             (2.0 * ell * log100, "The exponent is -d^2 / (2 l^2), with d squared: solve d^2 = 2 l^2 ln 100.")]
+    for target, message in slips:
+        if close(value, target):
+            return Feedback(False, message)
+    return nearly_or(value, reference, Feedback(
+        False, "Not yet: set the correlation exp(-d^2 / (2 l^2)) equal to 0.01 and solve for d (take the "
+               "natural log of both sides)."))
+
+
+def solve_forget_distance():
+    ex = posterior_exercise()
+    # exp(-d^2 / (2 l^2)) = 0.01  =>  d^2 = 2 l^2 ln(100)
+    return ex["length_scale"] * np.sqrt(2 * np.log(100))
+
+
 register(Exercise(
-    "landscape_reading", NOTEBOOK, "reading", 2,
+    "landscape_reading", NOTEBOOK, "reading", 1,
     "the best length scale and noise variance, read off the LML landscape",
     check_landscape_reading, solve_landscape_reading,
     slip_code="reading = (0.3, -1.7)",
     slip_message="logarithm"))
 register(Exercise(
-    "ard_prediction", NOTEBOOK, "ard_prediction", 1,
-    "what ARD does to the length scale of an input the output ignores",
+    "ard_prediction", NOTEBOOK, "ard_prediction", 2,
+    "the order of three learned ARD length scales: a sine, a straight line, an ignored input",
     check_ard_prediction, solve_ard_prediction,
-    slip_code='ard_prediction = "shorter"',
-    slip_message="very relevant input"))
+    slip_code='ard_prediction = ("x0", "x2", "x1")',
+    slip_message="not how steep it is"))
 register(Exercise(
-    "far_from_data", NOTEBOOK, "far", 2, "the mean and std of f* far from the data (x* = 50)",
+    "far_from_data", NOTEBOOK, "far", 1, "the mean and std of f* far from the data (x* = 50)",
     check_far_from_data, solve_far_from_data,
     slip_code="far = (0.0, 1.5)",
     slip_message="signal variance sf2"))
+register(Exercise(
+    "forget_distance", NOTEBOOK, "forget", 2,
+    "the distance beyond the data at which the kernel's correlation falls to 1 %",
+    check_forget_distance, solve_forget_distance,
+    slip_code="forget = 0.8 * np.sqrt(np.log(100))",
+    slip_message="missing the 1/2"))

@@ -77,15 +77,42 @@ def joint_prior_draws(kernel, x_a: float, x_b: float, n_samples: int = 500, seed
 
 
 def ard_data(n: int = 80, noise_std: float = 0.1, seed=0) -> tuple[np.ndarray, np.ndarray]:
-    """``(X, y)`` with two inputs of which only the first matters: ``y = sin(2 x0) + noise``.
+    """``(X, y)`` with three inputs: ``y = 0.5 x0 + sin(2 x2) + noise``, and y ignores ``x1``.
 
-    Both inputs are uniform in [-2, 2]; ARD should give input 1 a very long length scale.
+    All inputs are uniform in [-2, 2]; ``X`` has shape (n, 3). ARD should give x2 (the sine) the
+    shortest length scale, x0 (a straight line: y depends on it, but it never bends) a long one, and
+    x1 one at the optimizer's bound.
     """
     n = checks.integer("n", n, minimum=2)
     noise_std = checks.positive("noise_std", noise_std, allow_zero=True)
     rng = checks.rng_from(seed)
-    X = rng.uniform(-2.0, 2.0, (n, 2))
-    return X, np.sin(2.0 * X[:, 0]) + noise_std * rng.standard_normal(n)
+    X = rng.uniform(-2.0, 2.0, (n, 3))
+    return X, 0.5 * X[:, 0] + np.sin(2.0 * X[:, 2]) + noise_std * rng.standard_normal(n)
+
+
+def forgetting_table(gp, x_last: float, distances, length_scale: float):
+    """How much a query ``distances`` beyond ``x_last`` (the last training input) still knows.
+
+    For a fitted one-input ``gp`` (zero prior mean, no standardization: its ``signal_variance`` is
+    the prior variance), one row per distance ``d`` (x's units): ``d`` in length scales, the
+    kernel's correlation with ``x_last``, ``exp(-d^2 / (2 l^2))``, and the posterior std at
+    ``x_last + d`` as a share of the prior std. Returns a :class:`gprpend.tables.Table`.
+    """
+    from gprpend.tables import Table, formatted
+
+    x_last = checks.finite("x_last", x_last)
+    length_scale = checks.positive("length_scale", length_scale)
+    d = checks.as_float_array("distances", distances, ndim=1, min_len=1)
+    if np.any(d < 0):
+        raise ValueError("distances must be >= 0")
+    _, std = gp.predict((x_last + d)[:, None], return_std=True)
+    prior_std = float(np.sqrt(gp.kernel.signal_variance))
+    rows = [(formatted(di, "{:.2f}"), formatted(di / length_scale, "{:.1f}"),
+             formatted(float(np.exp(-0.5 * (di / length_scale) ** 2)), "{:.3f}"),
+             formatted(100.0 * s / prior_std, "{:.1f} %"))
+            for di, s in zip(d, std)]
+    return Table(("distance d", "in length scales", "correlation with x_last", "posterior std / prior std"),
+                 rows, title=f"beyond the last training input x = {x_last:g}")
 
 
 def lml_landscape(gp, length_scales, noise_variances) -> np.ndarray:

@@ -181,7 +181,7 @@ def ard_figure(gp, input_names=None) -> "Figure":
     if len(names) != ls.size:
         raise ValueError(f"input_names must have {ls.size} entries, got {len(names)}")
     fig, (ax,) = _figure(4.5, 3.0)
-    bars = ax.bar(names, ls, color=[MEAN_COLOR, "#bbbbbb"] * ls.size)
+    bars = ax.bar(names, ls, color=MEAN_COLOR)
     ax.bar_label(bars, labels=[f"{v:.3g}" for v in ls])
     ax.set(yscale="log", xlabel="input", ylabel="learned length scale (log axis)",
            title="ARD: one length scale per input")

@@ -18,16 +18,26 @@ assert _ls_lo < gp_ml.kernel.length_scale[0] < _ls_hi and _nv_lo < gp_ml.noise_v
 assert abs(gp_ml.kernel.length_scale[0] / _ex.LANDSCAPE_OPTIMUM["length_scale"] - 1) < 0.01
 assert abs(gp_ml.noise_variance / _ex.LANDSCAPE_OPTIMUM["noise_variance"] - 1) < 0.01
 
-# section 5: the irrelevant input's length scale is over 1000 times longer, at the optimizer's bound
+# section 5: shortest to longest x2 (sine), x0 (line), x1 (ignored); the line's is longer than the data's
+# range (4), only x1's is at the optimizer's bound
 _ard = np.atleast_1d(gp_ard.kernel.length_scale)
-assert _ard[1] > 1000 * _ard[0]
-assert "at its upper bound" in gp_ard.summary(input_names=["x0", "x1"]).splitlines()[2]
-assert _ex.check_ard_prediction("longer").correct
+assert _ard[2] < _ard[0] < _ard[1] and _ard[0] > 4.0
+_lines = gp_ard.summary(input_names=["x0", "x1", "x2"]).splitlines()
+assert "at its upper bound" in _lines[2] and "bound" not in _lines[1] + _lines[3]
+assert tuple(np.array(["x0", "x1", "x2"])[np.argsort(_ard)]) == _ex.ARD_ORDER
+assert _ex.check_ard_prediction(_ex.ARD_ORDER).correct
 
 # section 6: the exercise's answer is (0, sqrt(sf2)); the standardized model falls back to mean(y), sigma_f
 assert _ex.check_far_from_data((0.0, np.sqrt(ex["signal_variance"]))).correct
 assert np.allclose(mean_far, y.mean(), atol=1e-3)
 assert np.allclose(std_far, np.sqrt(gp_ml.kernel.signal_variance), rtol=1e-3)
+# section 6b: the table's last distance is the answer; "half a length scale: still leans on the data, two: the
+# correlation about 0.14 and the std nearly the prior's, three: about 1 %"; x* = 4 is about two length scales out
+assert _ex.check_forget_distance(dist[-1]).correct and abs(mean_50[0]) < 1e-6
+_, _std_d = gp_ex.predict((2.3 + dist)[:, None], return_std=True)
+_share = _std_d / np.sqrt(ex["signal_variance"])
+assert _share[0] < 0.8 and _share[2] > 0.95 and _share[4] > 0.999
+assert abs(np.exp(-0.5 * 2.0 ** 2) - 0.14) < 0.01 and abs(1.7 / 0.8 - 2) < 0.2
 
 # section 7's cost claims rest on wall-clock timings of the kernel's machine: tests never depend on
 # them (under load the shares and exponents move by tenths and more), so none is asserted here.

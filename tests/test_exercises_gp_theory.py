@@ -28,10 +28,28 @@ def test_the_landscape_constants_are_where_the_notebook_fit_stops_and_the_box_is
     assert nv_lo <= nv[inside.any(1)].min() and nv[inside.any(1)].max() <= nv_hi <= 1.3 * nv[inside.any(1)].max()
 
 
-@pytest.mark.parametrize("reading", [(1.946, 0.021), (2.0, 0.02), (1.5, 0.03), [2, 0.015], np.array([[2.5], [0.04]])])
+@pytest.mark.parametrize("reading", [(1.946, 0.021), (2.0, 0.02), (1.5, 0.03), [2, 0.015], np.array([[2.3], [0.035]])])
 def test_a_reading_inside_the_white_contour_is_right(reading):
     fb = exercises.check("landscape_reading", reading)
     assert fb.correct and "1.95" in fb.message and "0.021" in fb.message
+    assert gp_theory.landscape_gap(*np.ravel(reading)) <= 2.0
+
+
+@pytest.mark.parametrize("reading", [(3.0, 0.05), (0.8, 0.01), (2.9, 0.012)])
+def test_a_reading_in_the_box_but_outside_the_contour_is_not_accepted(reading):
+    assert gp_theory.landscape_gap(*reading) > 2.0          # the box's corners lie outside the contour
+    fb = exercises.check("landscape_reading", reading)
+    assert not fb and "just outside the solid white contour" in fb.message, fb.message
+
+
+def test_the_landscape_gap_is_zero_at_the_optimum_and_matches_the_notebook_map():
+    opt = gp_theory.LANDSCAPE_OPTIMUM
+    assert gp_theory.landscape_gap(opt["length_scale"], opt["noise_variance"]) == pytest.approx(0.0, abs=1e-3)
+    X, y = theory.toy_data(20, seed=0)
+    gp = GaussianProcess().fit(X, y)
+    ls, nv = [1.0, 2.5], [0.01, 0.04]
+    grid = gp.log_marginal_likelihood() - theory.lml_landscape(gp, ls, nv)
+    assert [gp_theory.landscape_gap(a, b) for b in nv for a in ls] == pytest.approx(grid.ravel(), abs=1e-6)
 
 
 @pytest.mark.parametrize("reading, hint", [

@@ -10,6 +10,7 @@ the covariance is asked.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -224,8 +225,29 @@ star of the landscape figure. Kept as numbers (exercises import core only, the t
 study); ``tests/test_exercises_gp_theory.py`` checks them against the fit."""
 
 LANDSCAPE_ACCEPT = {"length_scale": (0.8, 3.0), "noise_variance": (0.010, 0.050)}
-"""The box around the white contour 2 below the peak: inside it the LML is within about 2 of its
-best and the figure's colours cannot tell the points apart, so any reading inside is accepted."""
+"""The box around the solid white contour (2 below the peak). A reading is accepted when it lies
+inside the contour itself (:func:`landscape_gap` at most 2); the box only says which axis a reading
+outside it is off along."""
+
+CONTOUR = 2.0
+"""The solid white contour of the landscape figure: this far below the peak (log units)."""
+
+
+@functools.lru_cache(maxsize=1)
+def _landscape_model():
+    from gprpend.gp import GaussianProcess
+    from gprpend.studies import theory
+
+    X, y = theory.toy_data(20, seed=0)   # notebook 01's section 2 data
+    return GaussianProcess().fit(X, y)
+
+
+def landscape_gap(length_scale: float, noise_variance: float) -> float:
+    """How far below its peak the landscape of notebook 01 lies at a reading (>= 0; 2 is the contour)."""
+    from gprpend.studies import theory
+
+    gp = _landscape_model()
+    return gp.log_marginal_likelihood() - theory.lml_at(gp, length_scale, noise_variance)
 
 
 def _log_near(value: float, target: float, decades: float = 0.15) -> bool:
@@ -254,10 +276,15 @@ def check_landscape_reading(reading) -> Feedback:
         return Feedback(False, "Swapped: the first number is the length scale (x axis), the second the noise "
                                "variance (y axis).")
     ls_ok, nv_ok = ls_lo <= ls <= ls_hi, nv_lo <= nv <= nv_hi
+    gap = landscape_gap(ls, nv) if ls_ok and nv_ok else math.inf
+    if gap <= CONTOUR:
+        return Feedback(True, f"The optimizer stopped at length scale {ls0:.3g} and noise variance {nv0:.3g}. "
+                              f"Your reading is inside the solid white contour (the LML there is {gap:.1f} below "
+                              "its best), which is as good as a reading of this plot gets.")
     if ls_ok and nv_ok:
-        return Feedback(True, f"The optimizer stopped at length scale {ls0:.3g} and noise variance {nv0:.3g}; "
-                              f"anything inside the solid white contour ({ls_lo:g}-{ls_hi:g} and {nv_lo:g}-{nv_hi:g}) "
-                              "is as good as a reading of this plot gets: there the LML is within 2 of its best.")
+        return Feedback(False, f"Close, but just outside the solid white contour: at your reading the LML is "
+                               f"{gap:.1f} below its best (the contour is 2 below). Read the middle of the "
+                               "brightest region, not its edge.")
     if ls_ok and _log_near(nv, math.sqrt(nv0)):
         return Feedback(False, f"Your length scale is fine, but {nv:g} is a noise standard deviation (the "
                                "summary prints sqrt(sn2)); the landscape's y axis is the noise variance sn2, "

@@ -128,19 +128,27 @@ def lml_landscape(gp, length_scales, noise_variances) -> np.ndarray:
     for name, grid in (("length_scales", length_scales), ("noise_variances", noise_variances)):
         if np.any(grid <= 0):
             raise ValueError(f"{name} must all be > 0")
-    theta = np.asarray(gp.theta, dtype=float)
-    if theta.size != 3:
-        raise ValueError(f"lml_landscape needs a model with one input, got {theta.size - 2} inputs")
-    # Convert the user's units to the model's internal (standardized) units.
-    x_scale = float(np.atleast_1d(gp.kernel.length_scale)[0]) / np.exp(theta[0])
-    y_scale2 = gp.noise_variance / np.exp(theta[-1])
     out = np.empty((noise_variances.size, length_scales.size))
     for i, sn2 in enumerate(noise_variances):
         for j, ls in enumerate(length_scales):
-            t = theta.copy()
-            t[0], t[-1] = np.log(ls / x_scale), np.log(sn2 / y_scale2)
-            out[i, j] = gp.log_marginal_likelihood(t)
+            out[i, j] = lml_at(gp, ls, sn2)
     return out
+
+
+def lml_at(gp, length_scale: float, noise_variance: float) -> float:
+    """One point of :func:`lml_landscape`: the LML of a fitted one-input ``gp`` at ``length_scale``
+    (x's units) and ``noise_variance`` (y's units squared), its signal variance kept at the fitted value."""
+    length_scale = checks.positive("length_scale", length_scale)
+    noise_variance = checks.positive("noise_variance", noise_variance)
+    theta = np.asarray(gp.theta, dtype=float)
+    if theta.size != 3:
+        raise ValueError(f"the LML landscape needs a model with one input, got {theta.size - 2} inputs")
+    # Convert the user's units to the model's internal (standardized) units.
+    x_scale = float(np.atleast_1d(gp.kernel.length_scale)[0]) / np.exp(theta[0])
+    y_scale2 = gp.noise_variance / np.exp(theta[-1])
+    t = theta.copy()
+    t[0], t[-1] = np.log(length_scale / x_scale), np.log(noise_variance / y_scale2)
+    return float(gp.log_marginal_likelihood(t))
 
 
 def measure_cost(sizes=(100, 200, 400, 800), n_inducing: int = 50, repeats: int = 3, seed=0,

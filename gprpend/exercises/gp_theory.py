@@ -157,12 +157,17 @@ def check_log_marginal_likelihood(value, exercise: dict | None = None) -> Feedba
              (_model(ex, noise_variance=1e-12).log_marginal_likelihood(),
               "You left out the noise: use Ky = K(X, X) + sn2 I.")]
     slips += [(model.log_marginal_likelihood(), message) for model, message in _kernel_slips(ex)]
+    return _named_slip(value, reference, slips, "The number is off. Compute Ky = K + sn2 I, then "
+                       "-0.5 * y @ solve(Ky, y) - 0.5 * log(det(Ky)) - n/2 * log(2 pi).")
+
+
+def _named_slip(value, reference, slips, otherwise: str) -> Feedback:
+    """The message of the first ``(target, message)`` slip that ``value`` matches to three digits; else
+    the precision-only verdict if ``value`` is within 5 % of ``reference``; else ``otherwise``."""
     for target, message in slips:
         if close(value, target):
             return Feedback(False, message)
-    return nearly_or(value, reference, Feedback(
-        False, "The number is off. Compute Ky = K + sn2 I, then -0.5 * y @ solve(Ky, y) - 0.5 * log(det(Ky)) "
-               "- n/2 * log(2 pi)."))
+    return nearly_or(value, reference, Feedback(False, otherwise))
 
 
 # -- worked solutions, plain numpy ------------------------------------------------------------------
@@ -459,12 +464,8 @@ def check_forget_distance(distance, exercise: dict | None = None) -> Feedback:
              (ell * math.sqrt(2.0 * math.log10(1.0 / FORGET_CORRELATION)),
               "That used log10: solving exp(...) = 0.01 needs the natural log, ln 100 = 4.61."),
              (2.0 * ell * log100, "The exponent is -d^2 / (2 l^2), with d squared: solve d^2 = 2 l^2 ln 100.")]
-    for target, message in slips:
-        if close(value, target):
-            return Feedback(False, message)
-    return nearly_or(value, reference, Feedback(
-        False, "Not yet: set the correlation exp(-d^2 / (2 l^2)) equal to 0.01 and solve for d (take the "
-               "natural log of both sides)."))
+    return _named_slip(value, reference, slips, "Set the correlation exp(-d^2 / (2 l^2)) equal to 0.01 and "
+                       "solve for d (take the natural log of both sides).")
 
 
 def solve_forget_distance():

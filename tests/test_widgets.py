@@ -131,35 +131,47 @@ def test_figure_image_shows_and_hides():
 
 # -- in-place redraws draw what a fresh drawing draws ---------------------------------------------------
 def _picture(fig):
-    """What a figure shows: per axes its limits, texts and every line's and band's data."""
-    shown = []
+    """What a figure shows: its suptitle, and per axes its limits, titles, labels, legend, texts, and
+    every line's data and style and every band's outline."""
+    shown = {"suptitle": fig._suptitle.get_text() if fig._suptitle is not None else None, "axes": []}
     for ax in fig.axes:
         legend = ax.get_legend()
-        shown.append({
-            "xlim": np.round(ax.get_xlim(), 9), "ylim": np.round(ax.get_ylim(), 9), "title": ax.get_title(),
+        shown["axes"].append({
+            "xlim": np.round(ax.get_xlim(), 9), "ylim": np.round(ax.get_ylim(), 9),
+            "titles": [ax.get_title(loc) for loc in ("left", "center", "right")],
             "labels": (ax.get_xlabel(), ax.get_ylabel()),
             "legend": [t.get_text() for t in legend.get_texts()] if legend else None,
-            "lines": [(line.get_label(), np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float))
-                      for line in ax.lines],
+            "texts": [(t.get_text(), t.get_position()) for t in ax.texts],
+            "lines": [(line.get_label(), np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float),
+                       (line.get_color(), line.get_linestyle(), line.get_marker())) for line in ax.lines],
             "bands": [np.round(p.vertices, 9) for c in ax.collections for p in c.get_paths()],
         })
     return shown
 
 
 def _same(a, b):
-    assert len(a) == len(b)
-    for x, y in zip(a, b):
-        for key in ("title", "labels", "legend"):
+    """Assert that two :func:`_picture` s show the same."""
+    assert a["suptitle"] == b["suptitle"]
+    assert len(a["axes"]) == len(b["axes"])
+    for x, y in zip(a["axes"], b["axes"]):
+        for key in ("titles", "labels", "legend", "texts"):
             assert x[key] == y[key], key
         np.testing.assert_allclose(x["xlim"], y["xlim"])
         np.testing.assert_allclose(x["ylim"], y["ylim"])
         assert [line[0] for line in x["lines"]] == [line[0] for line in y["lines"]]
-        for (_, xa, ya), (_, xb, yb) in zip(x["lines"], y["lines"]):
+        assert [line[3] for line in x["lines"]] == [line[3] for line in y["lines"]]
+        for (_, xa, ya, _), (_, xb, yb, _) in zip(x["lines"], y["lines"]):
             np.testing.assert_array_equal(xa, xb)
             np.testing.assert_array_equal(ya, yb)
         assert len(x["bands"]) == len(y["bands"])
         for p, q in zip(x["bands"], y["bands"]):
             np.testing.assert_allclose(p, q)
+
+
+def _artists(fig):
+    """The figure's axes and every line and band on them, as objects (to check they were moved, not
+    replaced)."""
+    return [(ax, list(ax.lines), list(ax.collections)) for ax in fig.axes]
 
 
 def test_reversal_figures_redrawn_in_place_match_fresh_ones():
@@ -182,7 +194,9 @@ def test_reversal_figures_redrawn_in_place_match_fresh_ones():
     _same(_picture(moved), _picture(fresh))
     empty = AppFigure().subplots()
     V.update_figure10(b, empty)  # nothing to move: drawn afresh
-    _same(_picture(empty.figure), _picture(fresh)[:1])
+    first = _picture(fresh)
+    first["axes"] = first["axes"][:1]
+    _same(_picture(empty.figure), first)
 
 
 @pytest.fixture(scope="module")
@@ -191,24 +205,45 @@ def calibration():
 
 
 def test_rig_figures_redrawn_in_place_match_fresh_ones(calibration):
+    from dataclasses import replace
+
     from gprpend.viz import rig as V
 
     cal = calibration
     refiltered = C.recording_motion(cal.recording, 20.0, 4, "butter")
     moved = AppFigure(figsize=(8, 7.2))
     V.training_figure(cal.recording, cal.motion, cal.train_index, fig=moved)
-    V.update_training_figure(moved, cal.recording, refiltered)  # the fitted samples' dots go
+    axes, first = list(moved.axes), [ax.lines[0] for ax in moved.axes]
+    assert V.update_training_figure(moved, cal.recording, refiltered) is moved  # the fitted samples' dots go
+    assert moved.axes == axes and [list(ax.lines) for ax in moved.axes] == [[line] for line in first]
     _same(_picture(moved), _picture(V.training_figure(cal.recording, refiltered)))
-    V.update_training_figure(moved, cal.recording, cal.motion, cal.train_index)  # and come back
+    before = _artists(moved)
+    smoother = C.recording_motion(cal.recording, 5.0, 2, "savgol")  # the next filter step: moved again
+    assert V.update_training_figure(moved, cal.recording, smoother) is moved and _artists(moved) == before
+    _same(_picture(moved), _picture(V.training_figure(cal.recording, smoother)))
+    assert V.update_training_figure(moved, cal.recording, cal.motion, cal.train_index) is moved  # dots back
     _same(_picture(moved), _picture(V.training_figure(cal.recording, cal.motion, cal.train_index)))
+    before = _artists(moved)
+    assert V.update_training_figure(moved, cal.recording, cal.motion, cal.train_index[:50]) is moved
+    assert _artists(moved) == before
+    _same(_picture(moved), _picture(V.training_figure(cal.recording, cal.motion, cal.train_index[:50])))
 
     two = C.play_motion(RigTwin(seed=0), C.two_step_motion(cal), cal.model)
     sub = C.play_motion(RigTwin(seed=0), C.subset_motion(cal), cal.model)
+    assert two.flagged.any() and sub.flagged.any()  # the same shape: moved in place
+    clean = replace(sub, flagged=np.zeros_like(sub.flagged))  # no sample flagged: one line fewer
     for velocity in (False, True):
         moved = AppFigure(figsize=(8, 5.2))
         V.playback_figure(two, "first", velocity=velocity, fig=moved)
-        V.update_playback_figure(moved, sub, "second", velocity=velocity)
+        before = _artists(moved)
+        assert V.update_playback_figure(moved, sub, "second", velocity=velocity) is moved
+        assert _artists(moved) == before
         _same(_picture(moved), _picture(V.playback_figure(sub, "second", velocity=velocity)))
+        assert V.update_playback_figure(moved, clean, "third", velocity=velocity) is moved
+        assert (_artists(moved) == before) is velocity  # the velocity figure draws no flagged samples
+        _same(_picture(moved), _picture(V.playback_figure(clean, "third", velocity=velocity)))
+    assert V.update_playback_figure(moved, sub, "angle", velocity=False) is moved  # the other kind: afresh
+    _same(_picture(moved), _picture(V.playback_figure(sub, "angle", velocity=False)))
 
 
 def test_strategy_comparison_redrawn_in_place_matches_a_fresh_one():
@@ -224,10 +259,20 @@ def test_strategy_comparison_redrawn_in_place_matches_a_fresh_one():
                                     fb.PDGains(2 * gains.kp, gains.kd, gains.tau), ff, limit=10.0)
     moved = AppFigure(figsize=(9, 6.5))
     V.strategy_comparison(first, desired, fig=moved, limit=10.0, title="one")
-    V.update_strategy_comparison(moved, heavier, desired, limit=10.0, title="two")
-    _same(_picture(moved), _picture(V.strategy_comparison(heavier, desired, limit=10.0, title="two")))
-    V.update_strategy_comparison(moved, heavier, desired, limit=None, title="two")  # no limit lines: afresh
-    _same(_picture(moved), _picture(V.strategy_comparison(heavier, desired, limit=None, title="two")))
+    before = _artists(moved)
+    assert V.update_strategy_comparison(moved, heavier, desired, limit=10.0, title="two") is moved
+    assert _artists(moved) == before  # the same artists, moved
+    fresh = _picture(V.strategy_comparison(heavier, desired, limit=10.0, title="two"))
+    assert fresh["axes"][2]["texts"]  # the +-10 V clamp is off the commands' scale: named in the panel
+    _same(_picture(moved), fresh)
+    near = max(np.abs(rec.command).max() for rec, _ in heavier.values()) * 1.2  # a clamp on the scale
+    assert V.update_strategy_comparison(moved, heavier, desired, limit=near, title="two") is moved
+    assert _artists(moved) == before
+    fresh = _picture(V.strategy_comparison(heavier, desired, limit=near, title="two"))
+    assert not fresh["axes"][2]["texts"]
+    _same(_picture(moved), fresh)
+    assert V.update_strategy_comparison(moved, heavier, desired, limit=None, title="") is moved  # no limit lines
+    _same(_picture(moved), _picture(V.strategy_comparison(heavier, desired, limit=None, title="")))
 
 
 @pytest.fixture(scope="module")
@@ -244,12 +289,20 @@ def test_teach_figures_redrawn_in_place_match_fresh_ones(taught):
     from gprpend.viz import teach as V
 
     _, _, _, inferred, played = taught
+    heavier = RigTwin(fb.changed_twin_parameters(TwinParameters(), mass=1.3), seed=0)
+    again = teach.play_back(inferred[0], heavier)  # the thesis pipeline played on a heavier link
+    assert not np.array_equal(again.achieved.q, played[0].achieved.q)
     for draw, update in ((V.figure12, V.update_figure12), (V.figure13, V.update_figure13)):
         moved = AppFigure(figsize=(7, 3.2))
-        draw(inferred[0], fig=moved)  # before playback: no achieved line yet, so drawn afresh below
-        update(played[1], moved)
-        update(played[0], moved)  # drawn afresh on the same Figure (figures 12-13 changed their layout)
+        draw(inferred[0], fig=moved)
+        assert update(played[0], moved) is moved  # before playback no achieved line: drawn afresh on it
         _same(_picture(moved), _picture(draw(played[0])))
+        before = _artists(moved)
+        assert update(again, moved) is moved  # the same pipeline, the same lines: moved in place
+        assert _artists(moved) == before
+        _same(_picture(moved), _picture(draw(again)))
+        assert update(played[1], moved) is moved  # the other pipeline labels its lines differently
+        _same(_picture(moved), _picture(draw(played[1])))
 
 
 # -- the apps: latest step wins, busy buttons, no pyplot ------------------------------------------------

@@ -188,12 +188,50 @@ def feedforward_gap_figure(motions: dict, volts: dict, std: dict, needed: dict, 
 
 
 def update_strategy_comparison(fig, results: dict, desired, command_unit: str = "V", limit: float | None = None,
-                               title: str = ""):
+                               title: str = "", labels: dict | None = None):
     """:func:`strategy_comparison` on ``fig`` by moving the artists it left there: the same picture
     as ``strategy_comparison(results, desired, fig=fig, ...)`` without rebuilding the three axes (the
-    notebook-05 app redraws this way on every slider step). Drawn afresh when ``fig`` holds no
-    strategy comparison of the same strategies, command unit and limit lines."""
-    # the figure's layout changed since this in-place path was written: draw afresh (same picture)
-    return strategy_comparison(results, desired, fig=fig, command_unit=command_unit, limit=limit, title=title)
+    notebook-05 app redraws this way on every slider step). Drawn afresh on ``fig`` when it holds
+    no strategy comparison of the same strategies, command unit and limit lines. Returns ``fig``."""
+    from gprpend.viz.inplace import rescale
 
-
+    labels = labels or {}
+    names = [labels.get(name, name) for name in results]
+    axes = fig.axes
+    n_limit = 0 if limit is None else 2
+    same = (len(axes) == 3 and [ax.get_ylabel() for ax in axes] == ["angle (deg)", "error (deg)",
+                                                                      f"command ({command_unit})"]
+            and len(axes[0].lines) == 1 + len(names) and len(axes[1].lines) == len(names) + 1
+            and len(axes[2].lines) == len(names) + n_limit and axes[0].get_legend() is not None
+            and [line.get_label().split(" (RMS")[0] for line in axes[0].lines[1:]] == names)
+    if not same:
+        return strategy_comparison(results, desired, fig=fig, command_unit=command_unit, limit=limit, title=title,
+                                   labels=labels)
+    ax_q, ax_e, ax_u = axes
+    legend_texts = ax_q.get_legend().get_texts()
+    ax_q.lines[0].set_data(desired.t, np.degrees(desired.q))
+    commands = []
+    for i, (name, (rec, metrics)) in enumerate(results.items()):
+        n = min(len(rec), len(desired))
+        t = desired.t[:n]
+        label = f"{names[i]} (RMS {np.degrees(metrics.errors.rms):.2f} deg)"
+        ax_q.lines[1 + i].set_data(t, np.degrees(rec.angle[:n]))
+        ax_q.lines[1 + i].set_label(label)
+        legend_texts[1 + i].set_text(label)
+        ax_e.lines[i].set_data(t, np.degrees(rec.angle[:n] - desired.q[:n]))
+        ax_u.lines[i].set_data(t, rec.command[:n])
+        commands.append(rec.command[:n])
+    for ax in axes:
+        rescale(ax)
+    low, high = command_limits(commands, limit)
+    ax_u.set_ylim(low, high)
+    for text in list(ax_u.texts):  # the clamp's note: only when the clamp is off the new scale
+        text.remove()
+    if limit is not None:
+        for line, sign in zip(ax_u.lines[len(names):], (-1, 1)):
+            line.set_ydata([sign * limit, sign * limit])
+        if limit > high or -limit < low:
+            ax_u.text(0.99, 0.95, f"clamp at +-{limit:g} {command_unit}: off this scale", transform=ax_u.transAxes,
+                      ha="right", va="top", fontsize=8, color="0.3")
+    fig.suptitle(title or "Three strategies on one desired motion", fontsize=11)
+    return fig

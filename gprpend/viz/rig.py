@@ -249,21 +249,90 @@ def drive_mode_figure(rows, fig=None):
 
 # -- in-place redraws for the calibration app -------------------------------------------------------
 
+# These repeat the texts the figure functions above write; tests/test_widgets.py compares every
+# in-place update with a fresh drawing (texts included), so the two cannot drift apart unnoticed.
+TRAINING_LABELS = ("angle (deg)", "velocity (rad/s)", "accel. (rad/s^2)", "command (V)")
+
+
+def _training_title(motion, train_index) -> str:
+    title = f"training run: {len(motion)} samples"
+    if train_index is not None:
+        title += f", GP fitted on {len(train_index)} (black dots)"
+    return title
+
+
+def _playback_title(result, title: str, velocity: bool) -> str:
+    if velocity:
+        err = f"RMS velocity error {result.velocity_rms_error:.3f} rad/s"
+    else:
+        e = result.errors.in_degrees()
+        err = f"RMS error {e.rms:.1f} deg, final {e.final:+.1f} deg"
+    return f"{title}\n{err}"
+
+
+def _same_ylabels(fig, labels) -> bool:
+    """Whether ``fig`` holds exactly one axes per label, with those y labels, in that order."""
+    return [ax.get_ylabel() for ax in fig.axes] == list(labels)
+
+
 def update_training_figure(fig, recording, motion, train_index=None):
     """:func:`training_figure` on ``fig`` by moving the artists it left there: the same picture as
     ``training_figure(recording, motion, train_index, fig=fig)``, without rebuilding the four axes
-    (the calibration app redraws this way while a filter slider moves). When ``fig`` holds no
-    training figure, or one without the fitted samples' dots and ``train_index`` asks for them,
-    it is drawn afresh."""
-    # the figure's layout changed since this in-place path was written: draw afresh (same picture)
-    return training_figure(recording, motion, train_index, fig=fig)
+    (the calibration app redraws this way while a filter slider moves). The fitted samples' dots
+    are removed in place when ``train_index`` is None. When ``fig`` holds no training figure, or one
+    without the dots and ``train_index`` asks for them, it is drawn afresh on ``fig``. Returns ``fig``."""
+    from gprpend.viz.inplace import rescale
+
+    dots = train_index is not None
+    axes = fig.axes
+    suptitle = fig._suptitle.get_text() if fig._suptitle is not None else ""
+    if not (_same_ylabels(fig, TRAINING_LABELS) and suptitle.startswith("training run")
+            and all(len(ax.lines) in ((2,) if dots else (1, 2)) for ax in axes)):
+        return training_figure(recording, motion, train_index, fig=fig)
+    values = (np.degrees(motion.q), motion.qd, motion.qdd, recording.command)
+    for ax, v in zip(axes, values):
+        ax.lines[0].set_data(motion.t, v)
+        if dots:
+            ax.lines[1].set_data(motion.t[train_index], v[train_index])
+        else:  # a new filter: the samples the GP was fitted on no longer apply
+            for line in ax.lines[1:]:
+                line.remove()
+    fig.suptitle(_training_title(motion, train_index), fontsize=10)
+    for ax in axes:
+        rescale(ax)
+    return fig
 
 
 def update_playback_figure(fig, result, title: str, velocity: bool = False):
     """:func:`playback_figure` on ``fig`` by moving the artists it left there (as
-    :func:`update_training_figure` does). Drawn afresh when the shape differs, e.g. when some
-    samples are flagged as outside the training data now and none were before."""
-    # the figure's layout changed since this in-place path was written: draw afresh (same picture)
-    return playback_figure(result, title, velocity=velocity, fig=fig)
+    :func:`update_training_figure` does): the same picture as ``playback_figure(result, title,
+    velocity, fig=fig)``. Drawn afresh on ``fig`` when it holds another figure or another shape
+    (e.g. some samples are flagged as outside the training data now and none were before).
+    Returns ``fig``."""
+    from gprpend.viz.inplace import rescale
 
-
+    flagged = bool(np.any(result.flagged))
+    labels = (("velocity (rad/s)", "achieved - desired\n(rad/s)") if velocity
+              else ("angle (deg)", "command (V)"))
+    axes = fig.axes
+    if not (_same_ylabels(fig, labels) and len(axes[0].lines) == 2
+            and len(axes[1].lines) == (2 if velocity else 1 + flagged)
+            and len(axes[1].collections) == (0 if velocity else 1)):
+        return playback_figure(result, title, velocity=velocity, fig=fig)
+    ax, axv = axes
+    t = result.desired.t
+    if velocity:
+        ax.lines[0].set_data(t, result.desired.qd)
+        ax.lines[1].set_data(t, result.achieved.qd)
+        axv.lines[0].set_data(t, result.achieved.qd - result.desired.qd)
+    else:
+        ax.lines[0].set_data(t, np.degrees(result.desired.q))
+        ax.lines[1].set_data(t, np.degrees(result.achieved.q))
+        axv.lines[0].set_data(t, result.volts)
+        axv.collections[0].set_data(t, result.volts - 2 * result.std, result.volts + 2 * result.std)
+        if flagged:
+            axv.lines[1].set_data(t[result.flagged], result.volts[result.flagged])
+    fig.suptitle(_playback_title(result, title, velocity), fontsize=10)
+    for a in axes:
+        rescale(a)
+    return fig

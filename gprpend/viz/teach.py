@@ -235,10 +235,25 @@ def figure13(outcome, fig=None):
 
 
 def _update_comparison(outcome, fig, title, ylabel, velocity, draw):
-    """Move the lines a :func:`_comparison` left on ``fig`` to ``outcome``'s motions; ``draw``
-    (figure12 or figure13) draws afresh when the figure holds other lines."""
-    # the figure's layout changed since this in-place path was written: draw afresh (same picture)
-    return draw(outcome, fig=fig)
+    """Move the lines a :func:`_comparison` left on ``fig`` to ``outcome``'s motions (the same
+    picture as ``draw(outcome, fig=fig)``); ``draw`` (figure12 or figure13) draws afresh on ``fig``
+    when it holds another figure or other lines (e.g. no achieved line yet). Returns ``fig``."""
+    from gprpend.viz.inplace import rescale
+
+    roles = [role for role in ("desired", "predicted", "achieved") if getattr(outcome, role) is not None]
+    labels = _labels(outcome)
+    axes = fig.axes
+    if not (len(axes) == 1 and axes[0].get_ylabel() == ylabel and axes[0].get_legend() is not None
+            and [line.get_label() for line in axes[0].lines] == [labels[role] for role in roles]):
+        return draw(outcome, fig=fig)
+    ax = axes[0]
+    name = "qd" if velocity else "q"
+    for line, role in zip(ax.lines, roles):
+        motion = getattr(outcome, role)
+        line.set_data(motion.t, DEG * getattr(motion, name))
+    ax.set_title(f"{title} ({outcome.pipeline.name} pipeline)")
+    rescale(ax)
+    return fig
 
 
 def update_figure12(outcome, fig):

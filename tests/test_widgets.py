@@ -463,3 +463,45 @@ def test_apps_draw_without_pyplot_and_display_no_figure(monkeypatch, taught, cal
     images = [explorer.image, dashboard.image, app.training_image.image, app.play_image.image, panel.figure4.image,
               *(i.image for i in panel.result_images), feedback.plot.image]
     assert all(image.value[:4] == b"\x89PNG" for image in images)
+
+
+# -- the plant chooser ---------------------------------------------------------------------------------
+def test_plant_chooser_offers_the_live_rig_only_with_gprpend_allow_live(monkeypatch):
+    from gprpend.plants import daq
+    from gprpend.widgets.rig import plant_chooser
+
+    monkeypatch.delenv("GPRPEND_PLANT", raising=False)
+    monkeypatch.delenv("GPRPEND_ALLOW_LIVE", raising=False)
+    monkeypatch.setattr(daq, "hardware_status", lambda *a, **k: (True, "NI-DAQmx 24.0, NI ELVIS II+ 'Dev1' ready"))
+    chooser = plant_chooser()  # hardware found, but no variable: a student's machine
+    assert chooser.toggle.disabled and not chooser.live_available and chooser.choice == "twin"
+    assert "GPRPEND_ALLOW_LIVE=1" in chooser.info.value  # the note says how an instructor enables it
+    assert not chooser.simulated.disabled  # the simulated device needs no variable
+    monkeypatch.setenv("GPRPEND_ALLOW_LIVE", "1")
+    chooser = plant_chooser()
+    assert not chooser.toggle.disabled and chooser.live_available and "Dev1" in chooser.info.value
+    monkeypatch.setattr(daq, "hardware_status", lambda *a, **k: (False, "no device"))
+    assert plant_chooser().toggle.disabled  # the variable alone offers nothing without hardware
+
+
+def test_plant_chooser_simulated_choice_works_without_the_variable(monkeypatch):
+    from gprpend.widgets.rig import plant_chooser
+
+    monkeypatch.delenv("GPRPEND_ALLOW_LIVE", raising=False)
+    monkeypatch.setenv("GPRPEND_PLANT", "simulated")
+    chooser = plant_chooser()
+    assert chooser.choice == "simulated" and chooser.kind == "live"
+
+
+def test_plant_chooser_note_escapes_the_reason_and_links_the_driver_page():
+    from gprpend.widgets.rig import plant_chooser
+
+    url = "https://www.ni.com/en/support/downloads/drivers/download.ni-daq-mx.html"
+    chooser = plant_chooser(status=(False, f"driver <missing> & no device; install NI-DAQmx from {url} (then restart)"))
+    note = chooser.info.value
+    assert "&lt;missing&gt; &amp; no device" in note and "<missing>" not in note
+    assert f'<a href="{url}"' in note and f">{url}</a> (then restart)" in note
+    assert "<small>" not in note  # normal-sized text, one paragraph
+    toggle_labels = [label for label, _ in chooser.toggle.options]
+    assert "Live rig (NI ELVIS II+)" in toggle_labels and chooser.toggle.style.button_width == "auto"
+    assert chooser.toggle.description == ""  # "Plant:" sits beside the buttons, not on its own line

@@ -3,7 +3,8 @@ calibration app of notebook 03.
 
 :class:`PlantChooser` (made by :func:`plant_chooser`) is shared by notebooks 03-05: it shows a
 switch between the digital twin and the live rig, with the live rig disabled, and the reason
-shown, when :func:`gprpend.plants.daq.hardware_status` says it cannot be opened, and a third
+shown, unless :func:`gprpend.plants.daq.live_allowed` allows it (``GPRPEND_ALLOW_LIVE=1`` and the
+hardware answers: the instructor starts JupyterLab with the variable at the rig), and a third
 choice that is always there: the live rig on a simulated NI device
 (:class:`gprpend.plants.simulated_daq.SimulatedDevice`, the twin's physics behind the live code
 path), to rehearse a live session without hardware. Its :attr:`PlantChooser.plant` is the chosen
@@ -30,12 +31,34 @@ SIM_SPEED_ENV = "GPRPEND_SIM_SPEED"
 """Environment variable: the simulated device's speed, a real-time multiple (default 1) or ``inf``."""
 
 
-def _hardware_status() -> tuple[bool, str]:
+ALLOW_LIVE_ENV = "GPRPEND_ALLOW_LIVE"
+"""Environment variable: ``1`` lets the chooser offer the live rig (when its hardware answers too)."""
+
+
+def _live_allowed() -> tuple[bool, str]:
+    """``gprpend.plants.daq.live_allowed()``: ``(True, description)`` only when ``GPRPEND_ALLOW_LIVE=1``
+    and the hardware answers, else ``(False, why)``. Never raises: the chooser must always come up."""
     try:
-        from gprpend.plants.daq import hardware_status
-    except Exception as exc:  # noqa: BLE001 - the chooser must always come up
+        from gprpend.plants import daq
+    except Exception as exc:  # noqa: BLE001
         return False, f"the live-rig module could not be imported ({type(exc).__name__}: {exc})"
-    return hardware_status()
+    allowed = getattr(daq, "live_allowed", None)
+    if allowed is not None:
+        return allowed()
+    # the same rule, until gprpend.plants.daq.live_allowed is on this branch: the variable first
+    if os.environ.get(ALLOW_LIVE_ENV, "").strip() != "1":
+        return False, f"the live rig is for instructors at the rig: start JupyterLab with {ALLOW_LIVE_ENV}=1 to offer it"
+    return daq.hardware_status()
+
+
+def note_html(text: str) -> str:
+    """``text`` as HTML: escaped (a driver's message may hold ``<`` or ``&``), its web addresses as links."""
+    import html
+    import re
+
+    escaped = html.escape(text, quote=True)
+    return re.sub(r"https?://[^\s<>&\"')]+[^\s<>&\"').,;:]",
+                  lambda m: f'<a href="{m.group(0)}" target="_blank" rel="noopener">{m.group(0)}</a>', escaped)
 
 
 def _first_choice() -> str:
@@ -64,11 +87,11 @@ class PlantChooser:
     :class:`~gprpend.plants.daq.DaqConfig`) and ``rig_limits`` (a
     :class:`~gprpend.plants.daq.SafetyLimits`: clamp, slew, soft position limits, speed trip)
     configure the live rig, simulated or not, whose defaults are deliberately strict: set the soft
-    limits to the rig's free range before calibrating on it. ``status`` overrides the hardware
-    check with an ``(ok, reason)`` pair (tests use it).
+    limits to the rig's free range before calibrating on it. ``status`` overrides the check
+    :func:`gprpend.plants.daq.live_allowed` makes with an ``(ok, reason)`` pair (tests use it).
 
-    ``toggle`` switches between the twin and the live rig (disabled, with the reason shown, without
-    hardware); ``simulated``, a button beside it, picks the live rig on the simulated device
+    ``toggle`` switches between the twin and the live rig (disabled, with the reason shown and how
+    to enable it, unless ``GPRPEND_ALLOW_LIVE=1`` is set and the hardware answers); ``simulated``, a button beside it, picks the live rig on the simulated device
     instead, whose hand pushes during every teaching session (thesis figure 4's three pushes).
     ``GPRPEND_PLANT=simulated`` (or ``twin``, ``live``) sets the first choice, and
     ``GPRPEND_SIM_SPEED`` the simulated device's pace (1 = real time; ``inf`` for tests).
@@ -85,28 +108,34 @@ class PlantChooser:
         self.seed = seed
         self.rig_config, self.rig_limits = rig_config, rig_limits
         first, self.sim_speed = _first_choice(), _sim_speed()
-        ok, reason = _hardware_status() if status is None else status
+        ok, reason = _live_allowed() if status is None else status
         self.live_available, self.live_reason = bool(ok), str(reason)
         self.toggle = W.ToggleButtons(options=[("Digital twin", TWIN), ("Live rig (NI ELVIS II+)", LIVE)],
                                       value=TWIN, disabled=not self.live_available,
-                                      description="Plant:")
+                                      style={"button_width": "auto"})
         self.simulated = W.ToggleButton(value=False, description="Live rig (simulated device)",
+                                        layout=W.Layout(width="auto"),
                                         tooltip="the live rig's code on a simulated NI ELVIS II+ with the "
                                                 "twin's physics: rehearse a live session without hardware")
         if self.live_available:
-            note = f"Live rig found: {self.live_reason}"
+            note = f"<b>Live rig found:</b> {note_html(self.live_reason)}"
         else:
-            note = f"Live rig unavailable: {self.live_reason}"
+            note = f"<b>Live rig unavailable:</b> {note_html(self.live_reason)}"
+            if ALLOW_LIVE_ENV not in self.live_reason:
+                note += (f". Instructors at the rig offer it by starting JupyterLab with "
+                         f"<code>{ALLOW_LIVE_ENV}=1</code>")
         if first == LIVE and not self.live_available:
-            note += f" ({PLANT_ENV}=live asked for it: the digital twin is chosen instead)"
-        self.info = W.HTML(f"<small>{note}</small>")
+            note += f" (<code>{PLANT_ENV}=live</code> asked for it: the digital twin is chosen instead)"
+        self.info = W.HTML(f"<div style='line-height:1.4; max-width:60em'>{note}</div>")
         self.toggle.observe(self._on_toggle, names="value")
         self.simulated.observe(self._on_simulated, names="value")
         if first == LIVE and self.live_available:
             self.toggle.value = LIVE
         elif first == SIMULATED:
             self.simulated.value = True
-        self.widget = W.VBox([W.HBox([self.toggle, self.simulated]), self.info])
+        label = W.HTML("<b>Plant:</b>", layout=W.Layout(margin="0 6px 0 0"))
+        self.widget = W.VBox([W.HBox([label, self.toggle, self.simulated], layout=W.Layout(align_items="center")),
+                              self.info])
         self._plants = {}
 
     def _on_toggle(self, change) -> None:

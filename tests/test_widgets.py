@@ -413,10 +413,76 @@ def test_teach_panel_refuses_actions_while_a_session_runs(taught):
 
     asyncio.run(session())
     assert seen["buttons"] == {"Start session": True, "Stop": False, "Infer": True, "Play back": True,
-                               "Replay in 3-D": True}
+                               "Replay in 3-D": True, "Link back at start, hands off: play next": True}
     assert isinstance(seen["infer"], RuntimeError) and isinstance(seen["start"], RuntimeError)
     assert panel.recording is not None and len(panel.recording) == 150  # the session was not disturbed
     assert not panel.infer_button.disabled and panel.stop_button.disabled
+
+
+class HandsOnTwin(RigTwin):
+    """The twin as a plant whose state cannot be set, like the live rig: runs start where it is."""
+
+    can_set_state = False
+
+
+def test_teach_panel_on_a_plant_that_cannot_be_set_plays_one_pipeline_per_click(taught, monkeypatch):
+    from gprpend.widgets.teach import TeachPanel
+
+    _, cal, template, inferred, _ = taught
+    plant = HandsOnTwin(seed=0)
+    panel = TeachPanel(plant, template, cal.model, scene=None)
+    panel.recording, panel.outcomes = study.scripted_session(RigTwin(seed=0)), tuple(inferred)
+    seen = []
+    real_play_back = teach.play_back
+
+    def play_back(outcome, plant, **kwargs):  # what the page shows while a pipeline plays
+        seen.append({"pipeline": outcome.pipeline.name, "status": panel.status.value,
+                     "buttons": [b.disabled for b in panel.buttons]})
+        return real_play_back(outcome, plant, **kwargs)
+
+    monkeypatch.setattr(teach, "play_back", play_back)
+    panel.play()
+    assert panel.play.last_error is None
+    assert [s["pipeline"] for s in seen] == [inferred[0].pipeline.name]  # one pipeline, then it waits
+    assert "hands off the link, out of its swing" in seen[0]["status"] and all(seen[0]["buttons"])
+    assert panel.outcomes[0].achieved is not None and panel.outcomes[1].achieved is None
+    assert panel.result_images[0].visible and not panel.result_images[-1].visible and panel.tables.value == ""
+    assert not panel.next_button.disabled and panel.next_row.layout.display is None
+    assert "hands off the link, out of its swing" in panel.status.value  # said before the next one too
+    assert f"link at <b>{np.degrees(plant.angle):+.1f} deg</b>" in panel.link_angle.value
+    assert "the session started at +0.0 deg" in panel.link_angle.value
+
+    panel.play_next()  # the teacher put the link back, let go and pressed the button
+    assert panel.play_next.last_error is None
+    assert [s["pipeline"] for s in seen] == [p.name for p in panel.pipelines]
+    assert "hands off the link, out of its swing" in seen[1]["status"] and all(seen[1]["buttons"])
+    assert all(o.achieved is not None for o in panel.outcomes) and "Table 1" in panel.tables.value
+    assert all(image.visible for image in panel.result_images) and panel.status.value.startswith("Played back")
+    assert panel.next_button.disabled and panel.next_row.layout.display == "none"
+    panel.play_next()  # nothing waits any more
+    assert isinstance(panel.play_next.last_error, ValueError)
+
+    twin_panel = TeachPanel(RigTwin(seed=0), template, cal.model, scene=None)  # the twin: back to back
+    twin_panel.recording, twin_panel.outcomes = panel.recording, tuple(inferred)
+    twin_panel.play()
+    assert len(seen) == 4 and all(o.achieved is not None for o in twin_panel.outcomes)
+    assert twin_panel.next_row.layout.display == "none" and twin_panel.status.value.startswith("Played back")
+
+
+def test_teach_panel_says_how_to_push_on_each_plant_when_no_push_was_detected(taught):
+    from gprpend.recording import Recording
+    from gprpend.widgets.teach import TeachPanel
+
+    _, cal, template, _, _ = taught
+    n = 1500
+    still = Recording(np.arange(n) / 500.0, angle=np.zeros(n), command=np.zeros(n), fsr=np.full(n, 0.2))
+    for plant, says, never in ((RigTwin(seed=0), "toggle Push on", "your hand is the push"),
+                               (HandsOnTwin(seed=0), "your hand is the push", "toggle Push on")):
+        panel = TeachPanel(plant, template, cal.model, scene=None)
+        panel.recording = still
+        assert panel.infer() == () and panel.infer.last_error is None
+        assert "no push detected" in panel.status.value and says in panel.status.value
+        assert never not in panel.status.value and panel.play_button.disabled
 
 
 def test_apps_draw_without_pyplot_and_display_no_figure(monkeypatch, taught, calibration):

@@ -11,7 +11,12 @@
   held, encoder and FSR read) while you push the real link;
 - **Infer** runs every pipeline (the thesis's and the improved one) on the session and shows
   figure 4; **Play back** plays each pipeline's volts (the live rig applies its own safety rules)
-  and shows figures 12 and 13 and one Table 1 per pipeline.
+  and shows figures 12 and 13 and one Table 1 per pipeline. On the twin the pipelines play back to
+  back (each starts from the session's start, where the twin is put). A live link cannot be put
+  back by software, so on a plant whose state cannot be set (``plant.can_set_state`` False) Play
+  back plays the first pipeline only, then waits: the teacher moves the link back to its start by
+  hand, lets go and steps out of its swing, then presses **Link back at start, hands off: play
+  next** (beside it, the link's angle now and at the session's start) for each further pipeline.
 
 The figures are PNG images of matplotlib Figures the panel keeps and redraws in place (no pyplot,
 so nothing stray reaches JupyterLab's log from the asyncio task). While an action runs, the buttons
@@ -24,6 +29,7 @@ notebooks call it so that headless execution (nbclient) never waits for a human.
 from __future__ import annotations
 
 import asyncio
+import html
 import time
 
 import numpy as np
@@ -98,6 +104,10 @@ class TeachPanel:
         self.infer_button = W.Button(description="Infer", button_style="info", icon="lightbulb-o", disabled=True)
         self.play_button = W.Button(description="Play back", button_style="success", icon="play", disabled=True)
         self.replay_button = W.Button(description="Replay in 3-D", icon="cube", disabled=True)
+        self.next_button = W.Button(description="Link back at start, hands off: play next", button_style="success",
+                                    icon="play", disabled=True, layout=W.Layout(width="auto"))
+        self.link_angle = W.HTML("")
+        self.next_row = W.HBox([self.next_button, self.link_angle], layout=W.Layout(display="none"))
         self.fsr_bar = W.FloatProgress(value=0.0, min=0.0, max=5.2, description="FSR (V)",
                                        style={"description_width": "60px"})
         self.readout = W.HTML("")
@@ -117,17 +127,23 @@ class TeachPanel:
         self.stop = shows_errors(self.log, self.status)(self.stop)
         self.infer = shows_errors(self.log, self.status)(self.infer)
         self.play = shows_errors(self.log, self.status)(self.play)
+        self.play_next = shows_errors(self.log, self.status)(self.play_next)
         self.replay = shows_errors(self.log, self.status)(self.replay)
         self.replay_button.on_click(lambda _: self.replay())
         self.start_button.on_click(lambda _: self.start())
         self.stop_button.on_click(lambda _: self.stop())
         self.infer_button.on_click(lambda _: self.infer())
         self.play_button.on_click(lambda _: self.play())
-        self.buttons = (self.start_button, self.stop_button, self.infer_button, self.play_button, self.replay_button)
+        self.next_button.on_click(lambda _: self.play_next())
+        self.buttons = (self.start_button, self.stop_button, self.infer_button, self.play_button, self.replay_button,
+                        self.next_button)
+        self._next = None  # index of the pipeline that plays next on a live rig (None: none waits)
+        self._angle_task = None
 
         controls = W.HBox([self.start_button, self.stop_button, self.push, self.infer_button, self.play_button,
                            self.replay_button])
-        self.widget = W.VBox([controls, W.HBox([self.rate, self.fsr_bar, self.readout]), self.status, live_view,
+        self.widget = W.VBox([controls, W.HBox([self.rate, self.fsr_bar, self.readout]), self.status, self.next_row,
+                              live_view,
                               self.trace_plot, self.result_plot, self.tables, self.scene_out, self.log])
 
     def _update_buttons(self) -> None:
@@ -138,6 +154,8 @@ class TeachPanel:
         self.infer_button.disabled = running or self.recording is None
         self.play_button.disabled = running or not self.outcomes
         self.replay_button.disabled = running or not any(o.achieved is not None for o in self.outcomes)
+        self.next_button.disabled = running or self._next is None
+        self.next_row.layout.display = None if self._next is not None else "none"
 
     def _busy(self, message: str):
         """While an action runs: every button disabled, ``message`` in the status line."""
@@ -165,8 +183,10 @@ class TeachPanel:
         return scene
 
     def close(self) -> None:
-        """Stop a running session and the meshcat server the panel opened (if any)."""
+        """Stop a running session, a playback waiting for its next pipeline, and the meshcat server
+        the panel opened (if any)."""
         self.running = False
+        self._next = None
         if self._own_scene and self.scene is not None:
             self.scene.close()
             self.scene = None
@@ -184,7 +204,7 @@ class TeachPanel:
         """Start a new session: forget the last one, put a simulated link at rest at 0 rad."""
         if self.running:
             raise RuntimeError("a session is already running: press Stop first")
-        self.chunks, self.recording, self.outcomes = [], None, ()
+        self.chunks, self.recording, self.outcomes, self._next = [], None, (), None
         for image in (self.trace, self.figure4, *self.result_images):
             image.hide()
         self.tables.value = ""
@@ -307,13 +327,16 @@ class TeachPanel:
                 image.hide()
             self.tables.value = ""
             self.scene_out.outputs = ()
+            self._next = None
             session = teach.TeachingSession.from_recording(self.recording)
             try:
                 self.outcomes = tuple(teach.infer(session, self.template, self.model, p, self.std_limit)
                                       for p in self.pipelines)
             except teach.NoPushError as exc:
                 self.outcomes = ()
-                message = f"<b>{exc}</b>. Start a new session and push (toggle Push on) for a while."
+                how = ("push the link by its force sensor while it records (the live rig has no Push toggle: "
+                       "your hand is the push)" if _is_live(self.plant) else "push (toggle Push on) for a while")
+                message = f"<b>{html.escape(str(exc))}</b>. Start a new session and {how}."
             else:
                 first = self.outcomes[0]
                 figure4(first.filtered, first.windows, session.sample_rate, raw=session.fsr, fig=self.figure4.figure)
@@ -325,25 +348,88 @@ class TeachPanel:
         return self.outcomes
 
     def play(self):
-        """Play every pipeline's volts on the plant; show figures 12 and 13 and the Table 1s."""
-        from gprpend.viz.teach import update_figure12, update_figure13
+        """Play the pipelines' volts on the plant; show figures 12 and 13 and the Table 1s.
 
+        On the twin every pipeline plays, back to back. On a plant whose state cannot be set (the
+        live rig) only the first plays; each further one waits for :meth:`play_next` (the button
+        **Link back at start, hands off: play next**), after the teacher put the link back.
+        """
         if not self.outcomes:
             raise ValueError("nothing to play back: press Infer after a session with at least one push")
         self._not_while_teaching("Play back")
-        where = "the live rig" if _is_live(self.plant) else "the twin"
-        with self._busy(f"Playing back every pipeline's volts on {where} ..."):
-            played = []
-            for outcome, image in zip(self.outcomes, self.result_images):  # each figure as soon as it is played
-                played.append(teach.play_back(outcome, self.plant))
-                update_figure12(played[-1], image.figure)
-                image.show()
-            self.outcomes = tuple(played)
-            update_figure13(self.outcomes[-1], self.result_images[-1].figure)
+        for image in self.result_images:  # an earlier playback no longer applies
+            image.hide()
+        self.tables.value = ""
+        self._next = 0
+        if _is_live(self.plant):
+            return self._play_live_next()
+        with self._busy("Playing back every pipeline's volts on the twin ..."):
+            while self._next is not None:
+                self._play_one()
+        return self.outcomes
+
+    def play_next(self):
+        """Live rig: play the next pipeline (the link back at its start, hands off); returns the
+        outcomes, the ones played so far with their playback."""
+        return self._play_live_next()
+
+    def _play_live_next(self):
+        if self._next is None:
+            raise ValueError("no pipeline waits to be played: press Play back")
+        self._not_while_teaching("Play back")
+        name, i, n = self.pipelines[self._next].name, self._next + 1, len(self.outcomes)
+        with self._busy(f"Playing the {name} pipeline on the live rig ({i} of {n}): "
+                        "<b>hands off the link, out of its swing</b>."):
+            self._play_one()
+        if self._next is not None:
+            self.status.value = (f"Played the {name} pipeline ({i} of {n}). Move the link back to where the session "
+                                 f"started, let go and step out of its swing, then press <b>Link back at start, hands "
+                                 f"off: play next</b> for the {self.pipelines[self._next].name} pipeline: "
+                                 "<b>hands off the link, out of its swing</b>.")
+            self._show_link_angle()
+            self._follow_link_angle()
+        return self.outcomes
+
+    def _play_one(self) -> None:
+        """Play pipeline ``self._next``, show its figure 12 (and, after the last, figure 13 and the
+        tables), and move on to the next one (None after the last)."""
+        from gprpend.viz.teach import update_figure12, update_figure13
+
+        k = self._next
+        played = teach.play_back(self.outcomes[k], self.plant)
+        self.outcomes = self.outcomes[:k] + (played,) + self.outcomes[k + 1:]
+        image = self.result_images[k]
+        update_figure12(played, image.figure)
+        image.show()  # each figure as soon as it is played
+        self._next = k + 1 if k + 1 < len(self.outcomes) else None
+        if self._next is None:
+            update_figure13(played, self.result_images[-1].figure)
             self.result_images[-1].show()
             self.tables.value = pipelines_table([o.table for o in self.outcomes]).to_html()
-        self.status.value = "Played back. Percent error = mean |error| / range of the reference position."
-        return self.outcomes
+            self.status.value = "Played back. Percent error = mean |error| / range of the reference position."
+
+    def _show_link_angle(self) -> None:
+        """The link's angle now and at the session's start, beside the play-next button."""
+        now = np.degrees(float(self.plant.angle))
+        start = np.degrees(float(self.recording.angle[0])) if self.recording is not None else 0.0
+        self.link_angle.value = (f"link at <b>{now:+.1f} deg</b>; the session started at {start:+.1f} deg "
+                                 f"({now - start:+.1f} deg away)")
+
+    def _follow_link_angle(self, every: float = 0.5) -> None:
+        """While a pipeline waits (and the kernel runs an event loop), refresh the angle every ``every`` s."""
+        try:
+            loop = asyncio.get_running_loop()
+        except RuntimeError:
+            return  # a script or a test: the angle shown is the one read after the last playback
+
+        async def follow():
+            while self._next is not None and not self.running:
+                await asyncio.sleep(every)
+                if self._next is not None and not self.next_button.disabled:
+                    self._show_link_angle()
+
+        if self._angle_task is None or self._angle_task.done():
+            self._angle_task = loop.create_task(follow())
 
     def replay(self, outcome: int = -1):
         """Animate one outcome's achieved motion (solid) and the desired one (ghost) in 3-D."""

@@ -231,6 +231,7 @@ LOG_ENTRIES = """() => {
   const registry = plugin && plugin.service;
   if (!registry) return null;
   const logger = registry.getLogger(window.jupyterapp.shell.currentWidget.context.path);
+  if (!['debug', 'info', 'warning'].includes(logger.level)) logger.level = 'warning';  // keeps warning and up
   const out = [];
   for (let i = 0; i < logger.length; i++) {
     const m = logger.outputAreaModel.get(i);
@@ -240,12 +241,36 @@ LOG_ENTRIES = """() => {
 }"""
 
 
+OUTPUTS = """() => {
+  const cells = window.jupyterapp.shell.currentWidget.content.widgets.filter(c => c.model.type === 'code');
+  const images = [], figures = [], stderr = [];
+  cells.forEach((c, i) => {
+    for (const o of c.model.outputs.toJSON()) {
+      const data = o.data || {};
+      if (Object.keys(data).some(k => k.startsWith('image/'))) images.push(i);
+      const text = [].concat(data['text/plain'] || [], o.text || []).join('');
+      if (/<Figure size [0-9]+x[0-9]+ with [0-9]+ Axes>/.test(text)) figures.push(i + ': ' + text.slice(0, 80));
+      if (o.output_type === 'stream' && o.name === 'stderr') stderr.push(i + ': ' + text.slice(0, 300));
+    }
+  });
+  return {images, figures, stderr};
+}"""
+
+
+def cell_outputs(page) -> dict:
+    """What the notebook's cells hold (their models, so cells scrolled off the page count too):
+    ``images`` (the index of the cell of each image output), ``figures`` (outputs that show a
+    Figure as text) and ``stderr`` (stream outputs on stderr: warnings, tracebacks)."""
+    return page.evaluate(OUTPUTS)
+
+
 def log_entries(page) -> list[dict]:
     """The entries of JupyterLab's log console for the current notebook (``level``, ``output``).
 
     JupyterLab logs every output that reaches no cell: a stream or display at level "warning" (a
     figure flushed by the inline backend after a widget message, a print from a callback), an error
-    or stderr at "error"; the log keeps entries from "warning" up. Raises if the log is not found.
+    or stderr at "error"; the log keeps entries from its level up, which this sets to "warning" if
+    it was set higher. Raises if the log is not found.
     """
     entries = page.evaluate(LOG_ENTRIES)
     if entries is None:

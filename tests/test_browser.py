@@ -1,14 +1,15 @@
 """The notebooks as students see them: JupyterLab in headless Chromium.
 
 For each notebook: run all cells, wait for the kernel to go idle, then check that no cell shows an
-error and that the ipywidgets controls rendered as DOM elements (not "Error displaying widget").
+error output (an exception or text on stderr, in any cell, scrolled off the page or not) and that
+the ipywidgets controls rendered as DOM elements (not "Error displaying widget").
 Then drive the notebook's widget app once, as a student would (one arrow-key step on its first
 slider, and its plot changes; or a click on the teaching panel's Infer), and check that no cell
-shows an error or a callback error, that no figure appeared outside the app's own output (no new
-image in another cell, no "<Figure size ...>" text), and that JupyterLab's log console holds no
-entry at warning level or above (where an output that reaches no cell lands: a figure flushed by
-the inline backend after a widget message, a print from a callback). Before that, meshcat views
-must carry a WebGL canvas. A screenshot per notebook goes to ``test-artifacts/browser/``.
+shows an error, stderr or a callback error, that no figure appeared outside the app's own output (no
+new image output in any cell, none on the page outside the app, no "<Figure size ...>" text), and
+that JupyterLab's log console holds no entry at warning level or above (where an output that
+reaches no cell lands: a figure flushed by the inline backend after a widget message, a print from
+a callback). Before that, meshcat views must carry a WebGL canvas. A screenshot per notebook goes to ``test-artifacts/browser/``.
 
 Needs Debian's chromium (``apt-get install chromium``); without it the test skips and says so.
 """
@@ -77,7 +78,11 @@ def test_notebook_in_chromium(path, lab, browser):
 
         marker, slider = browser_lab.APPS[path.stem]
         assert browser_lab.mark_app(page, marker) >= 0, f"{path.name}: no cell calls {marker!r}"
+        assert browser_lab.log_entries(page) is not None  # the log watches from here, at warning level and up
         before, outside = browser_lab.app_images(page), browser_lab.images_outside_app(page)
+        outputs = browser_lab.cell_outputs(page)
+        assert not outputs["stderr"], f"{path.name}: stderr in cells: {outputs['stderr']}"
+        assert not outputs["figures"], f"{path.name}: a figure shown as text: {outputs['figures']}"
         if slider is not None:  # one step: the app's plot changes
             browser_lab.slider_handle(page, slider)
             page.keyboard.press("ArrowRight")
@@ -95,6 +100,10 @@ def test_notebook_in_chromium(path, lab, browser):
         assert not state["errors"], f"{path.name}: errors after driving the app: {state['errors']}"
         assert "Error in callback" not in page.inner_text("body"), f"{path.name}: a widget callback failed"
         assert browser_lab.images_outside_app(page) == outside, f"{path.name}: a figure appeared outside the app"
+        after = browser_lab.cell_outputs(page)  # cells off the page too: no new image, text figure or stderr
+        assert after["images"] == outputs["images"], f"{path.name}: a figure appeared in a cell: {after['images']}"
+        assert not after["figures"] and not after["stderr"], f"{path.name}: after driving the app: {after}"
+        assert "Traceback" not in page.locator(browser_lab.APP).inner_text(), f"{path.name}: a traceback in the app"
         assert not browser_lab.figure_texts(page), f"{path.name}: a figure shown as text: {browser_lab.figure_texts(page)}"
         log = browser_lab.log_entries(page)
         assert not log, f"{path.name}: JupyterLab's log holds {len(log)} entries: {log}"

@@ -247,9 +247,11 @@ OUTPUTS = """() => {
   cells.forEach((c, i) => {
     for (const o of c.model.outputs.toJSON()) {
       const data = o.data || {};
-      if (Object.keys(data).some(k => k.startsWith('image/'))) images.push(i);
+      const image = Object.keys(data).some(k => k.startsWith('image/'));
+      if (image) images.push(i);
       const text = [].concat(data['text/plain'] || [], o.text || []).join('');
-      if (/<Figure size [0-9]+x[0-9]+ with [0-9]+ Axes>/.test(text)) figures.push(i + ': ' + text.slice(0, 80));
+      // an inline figure carries its PNG and, beside it, a '<Figure ...>' text that is never shown
+      if (!image && /<Figure size [0-9]+x[0-9]+ with [0-9]+ Axes>/.test(text)) figures.push(i + ': ' + text.slice(0, 80));
       if (o.output_type === 'stream' && o.name === 'stderr') stderr.push(i + ': ' + text.slice(0, 300));
     }
   });
@@ -260,7 +262,7 @@ OUTPUTS = """() => {
 def cell_outputs(page) -> dict:
     """What the notebook's cells hold (their models, so cells scrolled off the page count too):
     ``images`` (the index of the cell of each image output), ``figures`` (outputs that show a
-    Figure as text) and ``stderr`` (stream outputs on stderr: warnings, tracebacks)."""
+    Figure only as text, with no image) and ``stderr`` (stream outputs on stderr: warnings, tracebacks)."""
     return page.evaluate(OUTPUTS)
 
 

@@ -39,8 +39,8 @@ from gprpend.studies.teach import FIGURE4_PUSHES, PUSH_RATE, pipelines_table
 from gprpend.checks import positive
 from gprpend.widgets.common import FigureImage, busy, shows_errors
 
-FIGURE_SIZE = (7.0, 3.2)  # inches, at 80 dpi: figures 4, 12 and 13 as the panel shows them
-FIGURE_MARGINS = {"left": 0.12, "right": 0.98, "bottom": 0.185, "top": 0.885}  # what tight_layout gives them
+FIGURE4_SIZE = (7.0, 5.2)  # inches, at 80 dpi: figure 4 with its zoom on the band, as gprpend.viz.teach draws it
+RESULT_SIZE = (7.0, 3.6)  # figures 12 and 13, their legend below the axes; margins from their first tight_layout
 TRACE_MARGINS = {"left": 0.12, "right": 0.98, "bottom": 0.165, "top": 0.955, "hspace": 0.15}
 
 
@@ -114,9 +114,9 @@ class TeachPanel:
         self.status = W.HTML("Press <b>Start session</b>, then toggle <b>Push</b> on and off to push the link.")
         self.log = W.Output()
         self.trace = FigureImage((7.0, 3.6), dpi=80, margins=TRACE_MARGINS)  # the session while you push
-        self.figure4 = FigureImage(FIGURE_SIZE, dpi=80, margins=FIGURE_MARGINS)
+        self.figure4 = FigureImage(FIGURE4_SIZE, dpi=80)
         self.trace_plot = W.VBox([self.trace.image, self.figure4.image])
-        self.result_images = [FigureImage(FIGURE_SIZE, dpi=80, margins=FIGURE_MARGINS)
+        self.result_images = [FigureImage(RESULT_SIZE, dpi=80)
                               for _ in range(len(self.pipelines) + 1)]  # figure 12 per pipeline, figure 13
         self.result_plot = W.VBox([image.image for image in self.result_images])
         self.tables = W.HTML("")
@@ -342,8 +342,8 @@ class TeachPanel:
                 figure4(first.filtered, first.windows, session.sample_rate, raw=session.fsr, fig=self.figure4.figure)
                 self.trace.hide()
                 self.figure4.show()
-                message = (f"{len(first.windows)} push window(s) detected. {'; '.join(first.notes)} "
-                           "Press <b>Play back</b>.")
+                notes = "".join(f"{note}. " for note in first.notes)
+                message = f"{len(first.windows)} push window(s) detected. {notes}Press <b>Play back</b>."
         self.status.value = message
         return self.outcomes
 

@@ -191,8 +191,9 @@ def update_strategy_comparison(fig, results: dict, desired, command_unit: str = 
                                title: str = "", labels: dict | None = None):
     """:func:`strategy_comparison` on ``fig`` by moving the artists it left there: the same picture
     as ``strategy_comparison(results, desired, fig=fig, ...)`` without rebuilding the three axes (the
-    notebook-05 app redraws this way on every slider step). Drawn afresh on ``fig`` when it holds
-    no strategy comparison of the same strategies, command unit and limit lines. Returns ``fig``."""
+    notebook-05 app redraws this way on every slider step); ``labels`` renames strategies as there.
+    Drawn afresh on ``fig`` when it holds no strategy comparison of the same strategies, command
+    unit and limit lines. Returns ``fig``."""
     from gprpend.viz.inplace import rescale
 
     labels = labels or {}

@@ -19,7 +19,7 @@ its app is driven as a student would:
 
 The latencies include everything a student waits for: the widget message to the kernel, the
 computation, the PNG, the message back and the browser's decoding. The machine's load average is
-printed with the table: other jobs on a shared machine make every number larger. So do the
+printed with each app's row and the table: other jobs on a shared machine make every number larger. So do the
 notebooks' 3-D views: headless Chromium draws their WebGL render loops on the CPU (SwiftShader),
 about 0.8 of a core while one is on the page (measured on notebook 02), where a student's browser
 has a GPU. ``--no-3d`` takes them off the page before measuring.
@@ -258,8 +258,10 @@ def main(argv=None) -> None:
                 if args.no_3d:
                     page.evaluate("() => document.querySelectorAll('.jp-OutputArea iframe').forEach(f => f.remove())")
                 page.evaluate(INSTALL)
+                load = os.getloadavg()[0]
                 sliders, buttons = bench(page, args)
-                rows.append((f"{key} {name}", sliders.get("slider"), buttons))
+                load = max(load, os.getloadavg()[0])
+                rows.append((f"{key} {name}", sliders.get("slider"), buttons, load))
                 print(f"{key} {name}: slider {sliders.get('slider')}, buttons {buttons}", flush=True)
             finally:
                 browser_lab.shutdown_kernel(page)
@@ -267,17 +269,18 @@ def main(argv=None) -> None:
         browser.close()
     load_after = os.getloadavg()
     print()
-    print("| app | slider step, median / max | buttons |")
-    print("|---|---|---|")
-    for name, slider, buttons in rows:
+    print("| app | slider step, median / max | buttons | load |")
+    print("|---|---|---|---|")
+    for name, slider, buttons, load in rows:
         slider_text = _stats(slider) if slider else "-"
         button_text = ", ".join(f"{k} {v:.0f}" for k, v in buttons.items()) + " ms" if buttons else "-"
-        print(f"| {name} | {slider_text} | {button_text} |")
+        print(f"| {name} | {slider_text} | {button_text} | {load:.1f} |")
     print()
     measured = subprocess.run([sys.executable, "-c", "import gprpend; print(gprpend.__file__)"],
                               capture_output=True, text=True, env={**os.environ, **env}).stdout.strip()
     print(f"{os.cpu_count()} cores; load average {load_before[0]:.2f} before, {load_after[0]:.2f} after "
-          f"(1 min); {args.steps} slider steps per app; the kernel's gprpend: {measured}")
+          f"(1 min; the load column: the larger of the 1-min load average as that app's measuring began and "
+          f"ended); {args.steps} slider steps per app; the kernel's gprpend: {measured}")
 
 
 if __name__ == "__main__":

@@ -543,6 +543,12 @@ def test_plant_chooser_offers_the_live_rig_only_with_gprpend_allow_live(monkeypa
     assert chooser.toggle.disabled and not chooser.live_available and chooser.choice == "twin"
     assert "GPRPEND_ALLOW_LIVE=1" in chooser.info.value  # the note says how an instructor enables it
     assert not chooser.simulated.disabled  # the simulated device needs no variable
+    chooser.toggle.value = "live"  # a disabled toggle can still be set from code: the plant refuses
+    with pytest.raises(daq.RigUnavailable, match="not offered here.*GPRPEND_ALLOW_LIVE"):
+        chooser.plant
+    monkeypatch.setenv("GPRPEND_PLANT", "live")  # asked for by the environment: still the twin
+    assert plant_chooser().choice == "twin"
+    monkeypatch.delenv("GPRPEND_PLANT")
     monkeypatch.setenv("GPRPEND_ALLOW_LIVE", "1")
     chooser = plant_chooser()
     assert not chooser.toggle.disabled and chooser.live_available and "Dev1" in chooser.info.value

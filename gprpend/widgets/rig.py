@@ -22,6 +22,7 @@ from __future__ import annotations
 import os
 import threading
 
+from gprpend.plants.daq import ALLOW_LIVE_ENV
 from gprpend.widgets.common import FigureImage, LatestOnly, busy, shows_errors
 
 TWIN, LIVE, SIMULATED = "twin", "live", "simulated"
@@ -31,24 +32,12 @@ SIM_SPEED_ENV = "GPRPEND_SIM_SPEED"
 """Environment variable: the simulated device's speed, a real-time multiple (default 1) or ``inf``."""
 
 
-ALLOW_LIVE_ENV = "GPRPEND_ALLOW_LIVE"
-"""Environment variable: ``1`` lets the chooser offer the live rig (when its hardware answers too)."""
-
-
 def _live_allowed() -> tuple[bool, str]:
-    """``gprpend.plants.daq.live_allowed()``: ``(True, description)`` only when ``GPRPEND_ALLOW_LIVE=1``
-    and the hardware answers, else ``(False, why)``. Never raises: the chooser must always come up."""
-    try:
-        from gprpend.plants import daq
-    except Exception as exc:  # noqa: BLE001
-        return False, f"the live-rig module could not be imported ({type(exc).__name__}: {exc})"
-    allowed = getattr(daq, "live_allowed", None)
-    if allowed is not None:
-        return allowed()
-    # the same rule, until gprpend.plants.daq.live_allowed is on this branch: the variable first
-    if os.environ.get(ALLOW_LIVE_ENV, "").strip() != "1":
-        return False, f"the live rig is for instructors at the rig: start JupyterLab with {ALLOW_LIVE_ENV}=1 to offer it"
-    return daq.hardware_status()
+    """:func:`gprpend.plants.daq.live_allowed`: ``(True, description)`` only when
+    ``GPRPEND_ALLOW_LIVE=1`` and the hardware answers, else ``(False, why)``; it never raises."""
+    from gprpend.plants.daq import live_allowed
+
+    return live_allowed()
 
 
 def note_html(text: str) -> str:
@@ -168,8 +157,10 @@ class PlantChooser:
 
                 self._plants[choice] = RigTwin(self.twin_params, seed=self.seed)
             else:
-                from gprpend.plants.daq import LiveRig
+                from gprpend.plants.daq import LiveRig, RigUnavailable
 
+                if choice == LIVE and not self.live_available:  # the toggle is disabled; set from code
+                    raise RigUnavailable(f"the live rig is not offered here: {self.live_reason}")
                 device = self._simulated_device() if choice == SIMULATED else None
                 self._plants[choice] = LiveRig(config=self.rig_config, limits=self.rig_limits,
                                                nidaqmx_module=device)

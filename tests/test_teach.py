@@ -581,8 +581,10 @@ def test_notebook04_live_rig_path_on_a_fake_daq(monkeypatch):
         assert panel.infer.last_error is None and len(outcomes) == 2
         assert len([w for w in outcomes[0].windows if w.length > 50]) == 2
         assert daq.first_move_check(plant).passed  # as notebook 04 does before its PD playback
-        panel.play()
-        assert panel.play.last_error is None
+        panel.play()  # on the live rig one pipeline plays, then the panel waits for the teacher
+        assert panel.play.last_error is None and panel.outcomes[1].playback is None
+        panel.play_next()  # the link put back, hands off: the second pipeline
+        assert panel.play_next.last_error is None
         limits = plant.limits
         for outcome in panel.outcomes:
             applied = outcome.playback.command

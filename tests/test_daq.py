@@ -560,9 +560,10 @@ def test_a_failed_zero_write_on_close_is_retried_and_a_refusing_driver_is_loud(m
         raise fake_nidaqmx.DaqError("USB transfer failed", -50405)
 
     monkeypatch.setattr(fake_nidaqmx.FakeTask, "write", refusing_write)
-    with caplog.at_level(logging.CRITICAL, logger="gprpend.plants.daq"), pytest.raises(daq.RigFault, match="SWITCH"):
+    monkeypatch.setattr(daq.time, "sleep", lambda s: None)  # the back-off's pauses (tested in test_rig_review)
+    with caplog.at_level(logging.CRITICAL, logger="gprpend.plants.daq"), pytest.raises(daq.RigFault, match="DISABLE"):
         rig.close()
-    assert "SWITCH THE SERVO DRIVE OFF" in caplog.text
+    assert "DISABLE THE SERVO DRIVE NOW" in caplog.text
     with pytest.raises(RuntimeError, match="closed"):
         rig.run(np.zeros(3))                      # no more runs, but still known to the exit hook
     assert rig in daq._OPEN_RIGS

@@ -103,6 +103,7 @@ import math
 import numbers
 import os
 import threading
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -211,8 +212,11 @@ class DaqConfig:
         gear = _within("gear_ratio", positive("gear_ratio", self.gear_ratio), spec.GEAR_RATIO_RANGE,
                        "motor revolutions per output revolution (a reduction)")
         object.__setattr__(self, "gear_ratio", gear)
-        if self.encoder_sign not in (1, -1) or isinstance(self.encoder_sign, bool):
-            raise ValueError(f"encoder_sign must be +1 or -1, got {self.encoder_sign!r}")
+        sign = self.encoder_sign
+        if (not isinstance(sign, numbers.Integral) or isinstance(sign, (bool, np.bool_))
+                or sign not in (1, -1)):
+            raise ValueError(f"encoder_sign must be the integer 1 or -1, got {sign!r}")
+        object.__setattr__(self, "encoder_sign", int(sign))
         if self.fsr_terminal not in _TERMINALS:
             raise ValueError(f"fsr_terminal must be one of {_TERMINALS}, got {self.fsr_terminal!r}")
         rate = _within("sample_rate", positive("sample_rate", self.sample_rate), spec.SAMPLE_RATE_RANGE,
@@ -480,7 +484,9 @@ def _missing_channels(device, config: DaqConfig) -> list[str]:
 # -- the rig --------------------------------------------------------------------------------------
 
 class RigFault(RuntimeError):
-    """The driver refused every attempt to set AO0 to 0 V: switch the servo drive off now."""
+    """The driver refused every attempt to set AO0 to 0 V for seconds: disable the servo drive now.
+    The rig keeps trying on every later call (``run``, ``record``, ``home``, ``angle``, ``close``)
+    and at Python's exit, and refuses to run until a 0 V write succeeds."""
 
 
 def _check_limits(limits, config: DaqConfig) -> None:
@@ -500,7 +506,8 @@ def _check_limits(limits, config: DaqConfig) -> None:
 
 _OPEN_RIGS: "set[LiveRig]" = set()  # kept alive until closed: an open rig holds ctr0 and AO0's zero
 _TASK_NUMBERS = itertools.count()
-_ZERO_ATTEMPTS = 20  # tries to write 0 V when a driver call is interrupted (a refusal counts thrice)
+_ZERO_ATTEMPTS = 20  # tries to write 0 V (refused or interrupted) before a RigFault; each later call tries again
+_ZERO_BACKOFF = (0.002, 0.25)  # s: the pause after the first refusal, doubling up to the second (3.3 s in all)
 _CLOSE_ATTEMPTS = 5
 
 
@@ -546,6 +553,8 @@ class _Run:
         self.clocked = False          # the AI master (the sample clock) was started
         self.coast = 0.0              # rad the link turned after the stop, until it came to rest
         self.interrupted = None       # an exception (a KeyboardInterrupt) a driver call raised in the stop
+        self.peak_command = 0.0       # V: the largest |command| this run sent to AO0
+        self.last_command = None      # V: closed loop only, the last command written on demand
 
 
 class LiveRig:
@@ -583,9 +592,8 @@ class LiveRig:
                 raise RigUnavailable(f"{other!r} is still open on this device (it keeps the encoder's counter "
                                      f"reserved): use it, or close it first (gprpend.plants.daq.close_all() closes "
                                      f"every open rig)")
-        self.config = config
+        self._config = config
         self._limits = limits
-        self.sample_rate = config.sample_rate
         self.status = reason
         self._lock = threading.RLock()
         self._tasks: list = []        # every task this rig has open
@@ -600,6 +608,7 @@ class LiveRig:
         self._closed = False
         self._sign_checked = False    # first_move_check passed on this rig (closed loop needs it)
         self._sign_failure = None     # the last failed check's message, for the refusal
+        self._ao_unsafe = None        # what AO0 may still be at, while a 0 V write has failed (else None)
         try:
             with _guard():
                 try:
@@ -635,6 +644,17 @@ class LiveRig:
         return self._nx
 
     @property
+    def config(self) -> DaqConfig:
+        """The :class:`DaqConfig` this rig was opened with (read-only: it sets the angle scale and sign
+        that :func:`first_move_check` checked; a new config means a new LiveRig)."""
+        return self._config
+
+    @property
+    def sample_rate(self) -> float:
+        """Samples per second, Hz: ``config.sample_rate`` (read-only)."""
+        return self._config.sample_rate
+
+    @property
     def limits(self) -> SafetyLimits:
         """The :class:`SafetyLimits` every run obeys; assign new ones between runs (checked)."""
         return self._limits
@@ -646,9 +666,13 @@ class LiveRig:
 
     @property
     def angle(self) -> float:
-        """The link's angle now, rad, from the reference (read from the encoder's counter)."""
+        """The link's angle now, rad, from the reference (read from the encoder's counter). A closed
+        rig counts nothing: reading it raises RuntimeError."""
+        self._check_open()
         if self._lock.acquire(blocking=False):  # a run in another thread: its newest reading
             try:
+                if not self._closed and self._run_thread is None:
+                    self._retry_zero()
                 if not self._closed and self._run_thread is None and self._idle is not None:
                     with _guard():
                         self._ticks = self._read_idle()
@@ -669,9 +693,13 @@ class LiveRig:
 
         The only call that moves the angle reference, and with it the soft limits (which stay at
         their values in the new frame). Put the link where you mean by hand first, with the drive
-        disabled. Homing also restores a reference lost to a counting error.
+        disabled. Homing also restores a reference lost to a counting error. ``angle`` must lie
+        within +-``spec.MAX_TRAVEL`` (8 pi rad, the soft limits' own bound), ValueError otherwise.
         """
         angle = finite("angle", angle)
+        if abs(angle) > spec.MAX_TRAVEL:
+            raise ValueError(f"home angle must lie within +-{spec.MAX_TRAVEL:.4g} rad (four output revolutions, "
+                             f"the bound of the soft limits), got {angle}")
         with self._lock:
             self._check_idle_call("home")
             with _guard():
@@ -748,6 +776,8 @@ class LiveRig:
         """
         if self._run_thread is threading.current_thread():  # from inside a run (a controller)
             self._stop_requested = self._close_requested = True
+            log.warning("close() called from inside a run: the run stops now, and the rig closes (AO0 to 0 V) "
+                        "as soon as it has")
             return
         if self._run_thread is not None:
             self._stop_requested = True
@@ -798,6 +828,16 @@ class LiveRig:
         self._check_open()
         if self._run_thread is not None:
             raise RuntimeError(f"{what}() while a run is active")
+        self._retry_zero()
+
+    def _retry_zero(self) -> None:
+        """If an earlier 0 V write failed, try again now (holding the lock); RigFault if it fails again."""
+        if self._ao_unsafe is None:
+            return
+        with _guard():
+            fault = self._zero(_Run(0))
+        if fault is not None:
+            raise fault
 
     def _task(self, tasks: list, role: str):
         """A new task, remembered in ``tasks`` and by the rig the moment it exists."""
@@ -876,11 +916,12 @@ class LiveRig:
             self._check_open()
             if self._run_thread is not None:
                 raise RuntimeError("a run is already active: a controller cannot start another run")
+            self._retry_zero()
             if self._reference_lost:
                 raise RuntimeError(f"{self._reference_lost}; call rig.home(angle) to set a new reference")
-            self._run_thread = threading.current_thread()
-            self._stop_requested = False
-            try:
+            try:  # set inside the try: an interrupt landing anywhere from here on clears it
+                self._run_thread = threading.current_thread()
+                self._stop_requested = False
                 with _guard() as guard:
                     try:
                         self._close_tasks(list(self._refused))
@@ -957,10 +998,13 @@ class LiveRig:
     def _zero(self, run: _Run):
         """Set AO0 to 0 V through the run's AO task (the one that owns AO0), else through a new task.
 
-        Retries a write interrupted inside the driver; returns None, or a RigFault if the driver
-        refused three times (logged critical: switch the drive off).
+        Retries up to ``_ZERO_ATTEMPTS`` times: at once after an interrupted write, after a pause
+        doubling from 2 ms to 0.25 s after a refusal (about 3.3 s of refusals in all, so a USB hiccup
+        passes). Returns None once AO0 is at 0 V, or a RigFault that says what AO0 may still be at
+        (logged critical); the rig then remembers it and tries again on every later call.
         """
         owner, refusals = run.ao, []
+        pause = _ZERO_BACKOFF[0]
         sample_timing = self._constants().SampleTimingType
         for _attempt in range(_ZERO_ATTEMPTS):
             try:
@@ -972,20 +1016,33 @@ class LiveRig:
                     owner.write(0.0, auto_start=True)
                 else:
                     self._zero_new_task()
+                if self._ao_unsafe is not None:
+                    log.critical("AO0 is at 0 V again, after %d more attempts (it was %s)", len(refusals) + 1,
+                                 self._ao_unsafe)
+                self._ao_unsafe = None
                 return None
             except Exception as exc:  # the driver refused: drop the owner and write through a new task
                 refusals.append(exc)
-                log.error("setting AO0 to 0 V failed (%s); trying again", exc)
+                log.error("setting AO0 to 0 V failed (%s); trying again in %.0f ms", exc, 1000 * pause)
                 if owner is not None:
                     self._close_tasks([owner], run)
                     owner = run.ao = None
-                if len(refusals) >= 3:
-                    break
+                time.sleep(pause)
+                pause = min(2 * pause, _ZERO_BACKOFF[1])
             except BaseException as exc:  # noqa: B036 - interrupted inside the driver: write again
                 log.warning("setting AO0 to 0 V was interrupted (%r): writing again", exc)
-        last = refusals[-1] if refusals else f"interrupted {_ZERO_ATTEMPTS} times"
-        fault = RigFault(f"AO0 could NOT be set to 0 V ({len(refusals)} refusals, last: {last}): SWITCH THE SERVO "
-                         f"DRIVE OFF NOW, then check the USB link and NI MAX")
+        if run.last_command is not None:
+            holding = f"{run.last_command:+.2f} V, the last command written"
+        elif run.peak_command:
+            holding = f"any value the run was playing, up to {run.peak_command:.2f} V either way"
+        else:
+            holding = self._ao_unsafe or "the last command of the last run"
+        self._ao_unsafe = holding
+        last = f"{len(refusals)} refusals, the last: {refusals[-1]}" if refusals else "every write interrupted"
+        fault = RigFault(f"AO0 could NOT be set to 0 V after {_ZERO_ATTEMPTS} attempts ({last}). AO0 may still be "
+                         f"at {holding}, and nothing is watching the link: DISABLE THE SERVO DRIVE NOW (its enable "
+                         f"switch or e-stop). Then check the USB cable and NI MAX. Every later call on this rig "
+                         f"(run, home, angle, close) and Python's exit try 0 V again; no run starts until one works")
         log.critical(str(fault))
         return fault
 
@@ -1107,6 +1164,7 @@ class LiveRig:
             self._hand_over_in(run, check_limits=monitor)
             if run.trip is None:
                 run.ao, run.ao_buffered = ao, True  # from here on the stop zeroes AO0 through it
+                run.peak_command = float(np.max(np.abs(sent)))
                 ao.start()
                 run.clocked = True
                 run.ai.start()  # last: its sample clock starts everything
@@ -1178,6 +1236,7 @@ class LiveRig:
                         requested = guard.call(controller_output, controller, k, k / rate, float(angle[k]))
                     u = limit_command(requested, previous, limits)
                     limited += u != requested
+                    run.last_command = u  # before the write: an interrupted write may have gone out
                     ao.write(u, auto_start=False)
                     sent[end - 1] = previous = u
         except Interrupted as exc:

@@ -1,0 +1,164 @@
+"""Regression tests for the break-it review of the live rig (issue 10), each on the simulated device
+at ``speed=math.inf`` (device time advances only by driver calls and waits, so nothing here depends
+on how fast the machine is)."""
+
+import dataclasses
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from fake_nidaqmx import sign_checked
+from gprpend.plants import daq
+from gprpend.plants import simulated_daq as sim
+from gprpend.plants.daq import DaqConfig, LiveRig, RigFault, RigTripped, SafetyLimits, require_start
+
+
+def sim_rig(config=None, **limits):
+    device = sim.SimulatedDevice(speed=math.inf)
+    return device, LiveRig(config, SafetyLimits(**limits), nidaqmx_module=device)
+
+
+def refuse_zero_writes(monkeypatch, times):
+    """The driver refuses the next ``times`` writes of 0 V (a USB hiccup); returns the count left."""
+    real_write = sim.SimTask.write
+    left = {"n": times}
+
+    def flaky(task, data, *args, **kwargs):
+        if np.ndim(data) == 0 and float(data) == 0.0 and left["n"] > 0:
+            left["n"] -= 1
+            raise sim.DaqError("simulated transient USB error", -50405, task.name)
+        return real_write(task, data, *args, **kwargs)
+
+    monkeypatch.setattr(sim.SimTask, "write", flaky)
+    return left
+
+
+# -- the 0 V write retries for seconds, then stays loud ---------------------------------------------
+
+def test_a_zero_write_refused_three_times_is_retried_and_the_trip_ends_at_zero_volts(monkeypatch):
+    device, rig = sim_rig(min_angle=-1.0, max_angle=1.0)
+    refuse_zero_writes(monkeypatch, 3)      # the review's case: the 4th write would work
+    with pytest.raises(RigTripped, match="soft position limit"):
+        rig.run(np.full(3000, 0.6))
+    assert device.ao_volts == 0.0
+    rig.close()
+
+
+def test_a_driver_refusing_zero_for_seconds_raises_an_exact_loud_fault_and_every_later_call_retries(monkeypatch):
+    device, rig = sim_rig(min_angle=-1.0, max_angle=1.0)
+    pauses = []
+    monkeypatch.setattr(daq.time, "sleep", pauses.append)
+    left = refuse_zero_writes(monkeypatch, 10**6)
+    with pytest.raises(RigFault) as fault:
+        rig.run(np.full(3000, 0.6))
+    message = str(fault.value)
+    assert "DISABLE THE SERVO DRIVE NOW" in message and "up to 0.60 V" in message
+    assert len(pauses) == daq._ZERO_ATTEMPTS and sum(pauses) >= 3.0   # seconds of back-off, not 9 ms
+    assert device.ao_volts == pytest.approx(0.6)
+    with pytest.raises(RigFault, match="DISABLE"):   # a later run retries first, and refuses
+        rig.run(np.zeros(10))
+    with pytest.raises(RigFault, match="DISABLE"):
+        rig.home(0.0)
+    left["n"] = 0                                     # the USB link is back
+    rig.record(10)                                    # the retry at its start zeroes AO0, then it runs
+    assert device.ao_volts == 0.0
+    rig.close()
+
+
+def test_close_retries_a_refused_zero_until_it_works(monkeypatch):
+    device, rig = sim_rig()
+    monkeypatch.setattr(daq.time, "sleep", lambda s: None)
+    left = refuse_zero_writes(monkeypatch, 10**6)
+    with pytest.raises(RigFault):
+        rig.close()
+    assert rig in daq._OPEN_RIGS                      # the exit hook will try again
+    left["n"] = 0
+    rig.close()
+    assert device.ao_volts == 0.0 and rig not in daq._OPEN_RIGS and device.open_tasks() == []
+
+
+# -- what the first-move check passed on cannot be swapped afterwards --------------------------------
+
+def test_config_and_sample_rate_are_read_only_after_opening():
+    device, rig = sim_rig()
+    with pytest.raises(AttributeError):
+        rig.config = dataclasses.replace(rig.config, encoder_sign=-1)
+    with pytest.raises(AttributeError):
+        rig.sample_rate = 1000.0
+    assert rig.config.encoder_sign == 1 and rig.sample_rate == 500.0
+    rig.close()
+
+
+# -- an interrupt anywhere in a run's set-up leaves a working rig ------------------------------------
+
+def _lines_of_operate_before_the_body():
+    import inspect
+    lines, first = inspect.getsourcelines(LiveRig._operate)
+    end = next(i for i, text in enumerate(lines) if "rec = body(guard)" in text)
+    # A bare ``try:`` compiles to a NOP, where no signal handler ever runs (they run at calls and jumps);
+    # an exception a tracer raises there skips even the enclosing finally (CPython 3.11), so skip those.
+    return [first + i for i, text in enumerate(lines[:end])
+            if text.strip() and not text.strip().startswith(('"', "#", "try:"))]
+
+
+@pytest.mark.parametrize("line", _lines_of_operate_before_the_body())
+def test_a_ctrl_c_on_any_line_of_a_runs_set_up_leaves_the_rig_usable_and_closable(line):
+    device, rig = sim_rig()
+
+    def tracer(frame, event, arg):
+        if frame.f_code is LiveRig._operate.__code__:
+            def local(fr, ev, a):
+                if ev == "line" and fr.f_lineno == line:
+                    sys.settrace(None)
+                    raise KeyboardInterrupt
+                return local
+            return local
+        return None
+
+    sys.settrace(tracer)
+    try:
+        rig.run(np.zeros(10))
+    except KeyboardInterrupt:
+        pass
+    finally:
+        sys.settrace(None)
+    assert rig._run_thread is None
+    rig.run(np.zeros(10))
+    rig.home(0.0)
+    rig.close()
+    assert rig not in daq._OPEN_RIGS and device.open_tasks() == [] and device.ao_volts == 0.0
+    LiveRig(nidaqmx_module=device).close()           # the device is free again
+
+
+# -- a closed rig, homing and the encoder sign ---------------------------------------------------------
+
+def test_a_closed_rig_has_no_angle_and_require_start_refuses_it():
+    device, rig = sim_rig()
+    rig.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        rig.angle
+    with pytest.raises(RuntimeError, match="closed"):
+        require_start(rig, 0.0)
+
+
+@pytest.mark.parametrize("angle", [1e300, -30.0, 8 * math.pi + 0.01])
+def test_home_refuses_an_angle_outside_the_travel_bound(angle):
+    device, rig = sim_rig()
+    with pytest.raises(ValueError, match="home angle"):
+        rig.home(angle)
+    rig.home(8 * math.pi)
+    assert rig.angle == pytest.approx(8 * math.pi, abs=1e-3)
+    rig.close()
+
+
+@pytest.mark.parametrize("sign", [1 + 0j, np.True_, True, 1.0, -1.0, 0, 2, "1"])
+def test_encoder_sign_accepts_only_the_integers_1_and_minus_1(sign):
+    with pytest.raises(ValueError, match="encoder_sign"):
+        DaqConfig(encoder_sign=sign)
+
+
+def test_encoder_sign_keeps_the_integers():
+    assert DaqConfig(encoder_sign=-1).encoder_sign == -1
+    assert type(DaqConfig(encoder_sign=np.int64(1)).encoder_sign) is int

@@ -36,7 +36,7 @@ from gprpend.checks import as_float_array, choice, feature_names, finite, intege
 from gprpend.metrics import TrackingErrors
 from gprpend.motion import Motion, steps
 from gprpend.plants import spec
-from gprpend.plants.base import start_at
+from gprpend.plants.base import require_first_move, start_at
 from gprpend.recording import Recording
 from gprpend.signals import butter_sos, motion_from_angles
 
@@ -241,7 +241,8 @@ def recording_motion(recording: Recording, cutoff: float = DEFAULT_CUTOFF, order
 
 def record(plant, volts=None, seed=0, start_angle: float = 0.0) -> Recording:
     """Start ``plant`` at rest at ``start_angle`` rad (a live rig where it is) and play ``volts``
-    (default :func:`excitation` with ``seed``)."""
+    (default :func:`excitation` with ``seed``). A live rig must have passed
+    :func:`~gprpend.plants.daq.first_move_check` (LoopSignUnchecked otherwise, nothing played)."""
     if not (hasattr(plant, "run") and hasattr(plant, "reset")):
         raise TypeError(f"plant must follow the gprpend plant protocol (run, reset), got {type(plant).__name__}")
     if volts is None:
@@ -249,6 +250,7 @@ def record(plant, volts=None, seed=0, start_angle: float = 0.0) -> Recording:
     volts = as_float_array("volts", volts, ndim=1, min_len=2)
     if np.max(np.abs(volts)) > VOLT_LIMIT:
         raise ValueError(f"volts must stay within +-{VOLT_LIMIT} V, got a peak of {np.max(np.abs(volts)):.3g} V")
+    require_first_move(plant, "calibration.record")
     start_at(plant, finite("start_angle", start_angle))  # the live rig starts where it is; its limits stay
     return plant.run(volts)
 
@@ -276,8 +278,10 @@ def record_bounded(plant, seed=0, max_excursion: float = DEFAULT_MAX_EXCURSION, 
     fits the rig's free range.
 
     The plant is reset once, to rest at ``start_angle`` rad, and then keeps its state from period to
-    period (each period is one ``plant.run``; between runs a live rig holds 0 V for the few ms
-    it takes to start the next). Returns one Recording: the periods' samples in order, time stamps
+    period (each period is one ``plant.run``; between runs a live rig holds 0 V while it hands the
+    encoder's count over). The steering assumes +V raises the angle: on a reversed rig it would
+    steer away from the start, so a live rig must have passed
+    :func:`~gprpend.plants.daq.first_move_check` (LoopSignUnchecked otherwise, nothing played). Returns one Recording: the periods' samples in order, time stamps
     continuing at the plant's rate, and the first period's metadata plus ``metadata["excitation"]``
     (the bound and the directions chosen). A :class:`~gprpend.plants.daq.RigTripped` from a
     period propagates, with that period's partial recording.
@@ -290,6 +294,7 @@ def record_bounded(plant, seed=0, max_excursion: float = DEFAULT_MAX_EXCURSION, 
     direction = plan.first_direction
     fs = float(getattr(plant, "sample_rate", SAMPLE_RATE))
     pulses, rest_samples = plan.pulses(seed, fs)
+    require_first_move(plant, "calibration.record_bounded")
     start_angle = start_at(plant, start_angle)  # the live rig: where the link is
     parts, directions = [], []
     for pulse in pulses:
@@ -405,7 +410,9 @@ def calibrate_plant(plant, seed=0, **options) -> Calibration:
     cannot (the live rig, and its simulated device) is never driven by the unbounded alternation:
     it records the periods one by one with :func:`record_bounded`, each steered back towards where
     the link started, with the shorter :data:`LIVE_PERIODS` unless ``options`` give ``duration`` or
-    ``rest``; its soft limits still stop the run if the link gets too far.
+    ``rest``; its soft limits still stop the run if the link gets too far. Its steering needs
+    :func:`~gprpend.plants.daq.first_move_check` to have passed on that rig (LoopSignUnchecked,
+    nothing played, otherwise).
     """
     fit = {k: options.pop(k) for k in ("max_points",) if k in options}
     if getattr(plant, "can_set_state", True):
@@ -612,12 +619,14 @@ def play_motion(plant, motion: Motion, model: VoltageModel) -> PlayResult:
     (with :data:`LIMIT_MARGIN` to spare for coasting) but its mirror image would not, or if both
     fit and the mirror image ends nearer the middle of the limits, the mirror image is played; the
     result's ``desired`` is the motion that was really asked for. The achieved
-    Motion's derivatives use the same filter as the training data (``model.filter``).
+    Motion's derivatives use the same filter as the training data (``model.filter``). A live rig
+    must have passed :func:`~gprpend.plants.daq.first_move_check` (LoopSignUnchecked otherwise).
     """
     if not isinstance(motion, Motion):
         raise TypeError(f"motion must be a gprpend Motion, got {type(motion).__name__}")
     if not isinstance(model, VoltageModel):
         raise TypeError(f"model must be a VoltageModel, got {type(model).__name__}")
+    require_first_move(plant, "calibration.play_motion")
     start = start_at(plant, float(motion.q[0]))  # the live rig plays from where the link is
     if start != float(motion.q[0]):
         motion = _fitting_limits(motion.shifted(dq=start - float(motion.q[0])), getattr(plant, "limits", None))

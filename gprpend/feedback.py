@@ -512,7 +512,11 @@ def run_strategy(plant, desired: Motion, strategy: str, gains: PDGains | None = 
 
     ``feedforward`` is a command sequence with one value per sample of ``desired`` (e.g. a GP's
     predicted volts). With ``reset`` (default) a simulated plant is first put at rest at the
-    desired start angle; pass ``reset=False`` for the live rig, which starts where it is.
+    desired start angle. A plant that cannot be put there (``can_set_state`` False: the live rig)
+    must already be there: a LiveRig more than :data:`START_TOLERANCE_DEG` from ``desired.q[0]``
+    raises :class:`~gprpend.plants.daq.RigNotAtStart` (:func:`~gprpend.plants.daq.require_start`,
+    nothing sent), and any other such plant raises ValueError. ``reset=False`` starts where the
+    plant is, with no check (what :func:`run_live` does after its own ``require_start``).
     """
     if strategy not in STRATEGIES:
         raise ValueError(f"strategy must be one of {STRATEGIES}, got {strategy!r}")
@@ -527,7 +531,7 @@ def run_strategy(plant, desired: Motion, strategy: str, gains: PDGains | None = 
     if strategy != "GP feedforward" and not isinstance(gains, PDGains):
         raise TypeError(f"strategy {strategy!r} needs gains, a PDGains, got {type(gains).__name__}")
     if reset:
-        start_at(plant, float(desired.q[0]), float(desired.qd[0]))  # a live rig starts where it is
+        _start_at_reference(plant, desired)
     if strategy == "GP feedforward":
         command = feedforward if limit is None else np.clip(feedforward, -limit, limit)
         return plant.run(command)
@@ -536,12 +540,27 @@ def run_strategy(plant, desired: Motion, strategy: str, gains: PDGains | None = 
     return plant.run(controller=controller, n_samples=len(desired))
 
 
+def _start_at_reference(plant, desired: Motion) -> None:
+    """``reset=True``: put a settable plant at the start of ``desired``; check a live rig is there."""
+    if getattr(plant, "can_set_state", True):
+        start_at(plant, float(desired.q[0]), float(desired.qd[0]))
+        return
+    from gprpend.plants.daq import LiveRig, require_start
+
+    if not isinstance(plant, LiveRig):
+        raise ValueError(f"{type(plant).__name__} cannot set its state (can_set_state is False), so reset=True "
+                         f"cannot put it at the reference's start: pass reset=False to start where it is, or "
+                         f"use feedback.run_live on the live rig")
+    require_start(plant, float(desired.q[0]), math.radians(START_TOLERANCE_DEG))
+
+
 def compare_strategies(plant, desired: Motion, gains: PDGains, feedforward, limit: float | None = None,
                        reset: bool = True, before_each=None) -> dict:
     """Run all three :data:`STRATEGIES` on ``plant``; return ``{name: (Recording, TrackingMetrics)}``.
 
     ``before_each(name)``, if given, is called before each run: on the live rig, a pause in which
-    the operator puts the link back at rest at the start angle (the rig cannot move it there).
+    the operator puts the link back at rest at the start angle (the rig cannot move it there; with
+    ``reset`` each run refuses, RigNotAtStart, a link that is not back, see :func:`run_strategy`).
     """
     if before_each is not None and not callable(before_each):
         raise TypeError("before_each must be None or callable as before_each(strategy_name)")

@@ -78,8 +78,10 @@ def live_rig(**limits):
     from gprpend.plants.daq import LiveRig, SafetyLimits
     from gprpend.plants.simulated_daq import SimulatedDevice
 
-    device = SimulatedDevice(speed=math.inf)
-    return device, LiveRig(limits=SafetyLimits(**limits), nidaqmx_module=device)
+    from fake_nidaqmx import sign_checked
+
+    device = SimulatedDevice(speed=math.inf)  # as if first_move_check had passed (play_motion needs it)
+    return device, sign_checked(LiveRig(limits=SafetyLimits(**limits), nidaqmx_module=device))
 
 
 def runaway(cal, volts=1.0):

@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from gprpend.plants import daq
 from gprpend.plants.daq import LiveRig, SafetyLimits
 from gprpend.plants.simulated_daq import SimulatedDevice
 from gprpend.plants.twin import RigTwin
@@ -78,6 +79,10 @@ def test_the_calibration_app_records_the_live_rig_period_by_period(monkeypatch):
         app = CalibrationApp(chooser, seed=0)
         app.n_periods.value = 4
         app.duration.value, app.rest.value = (0.8, 1.2), 0.5   # calibration.LIVE_PERIODS
+        app.record()                       # the steering assumes +V raises the angle: refused unchecked
+        assert isinstance(app.record.last_error, daq.LoopSignUnchecked)
+        assert "first_move_check" in str(app.record.last_error)
+        assert daq.first_move_check(chooser.plant).passed
         rec = app.record()
         assert app.record.last_error is None
         assert rec.metadata["excitation"]["kind"] == "bounded" and rec.metadata["live"]

@@ -162,3 +162,91 @@ def test_encoder_sign_accepts_only_the_integers_1_and_minus_1(sign):
 def test_encoder_sign_keeps_the_integers():
     assert DaqConfig(encoder_sign=-1).encoder_sign == -1
     assert type(DaqConfig(encoder_sign=np.int64(1)).encoder_sign) is int
+
+
+# -- calibration and playback steer by the sign of the volts: they need a passed check -------------------
+
+class ConstantVolts:
+    """A stand-in GP: the same volts for every query."""
+
+    def predict(self, X, return_std=False):
+        mean = np.full(len(X), 0.3)
+        return (mean, np.zeros(len(X))) if return_std else mean
+
+
+def _still(n=200):
+    from gprpend.motion import Motion
+
+    t = np.arange(n) / 500
+    return Motion(t, np.zeros(n), np.zeros(n), np.zeros(n))
+
+
+def _live_calls(rig):
+    from gprpend import calibration as C
+
+    model = C.VoltageModel(ConstantVolts())
+    return {"record_bounded": lambda: C.record_bounded(rig, seed=0, **C.LIVE_PERIODS),
+            "calibrate_plant": lambda: C.calibrate_plant(rig, seed=0),
+            "record": lambda: C.record(rig, np.full(100, 0.3)),
+            "play_motion": lambda: C.play_motion(rig, _still(), model)}
+
+
+@pytest.mark.parametrize("call", ["record_bounded", "calibrate_plant", "record", "play_motion"])
+def test_a_reversed_rig_fails_the_check_and_every_live_calibration_or_playback_is_then_refused(call):
+    device = sim.SimulatedDevice(speed=math.inf, drive_sign=-1)   # the review's e18: the drive wired backwards
+    rig = LiveRig(nidaqmx_module=device)
+    with pytest.raises(daq.LoopSignUnchecked, match=r"print\(first_move_check\(rig\)\.message\)"):
+        _live_calls(rig)[call]()                                   # before any check
+    check = daq.first_move_check(rig)
+    assert not check.passed and check.message.startswith("REVERSED")
+    before = device.angle
+    with pytest.raises(daq.LoopSignUnchecked, match="The last check said 'REVERSED'"):
+        _live_calls(rig)[call]()
+    assert device.ao_volts == 0.0 and device.angle == pytest.approx(before, abs=1e-3)   # nothing played
+    rig.close()
+
+
+def test_a_bounded_calibration_runs_after_the_check_passes():
+    from gprpend import calibration as C
+
+    device, rig = sim_rig()
+    assert daq.first_move_check(rig).passed
+    rec = C.record_bounded(rig, seed=0, n_periods=2, **C.LIVE_PERIODS)
+    assert rec.metadata["excitation"]["kind"] == "bounded" and device.ao_volts == 0.0
+    rig.close()
+
+
+# -- the strategies with reset=True on the live rig check the start ------------------------------------
+
+def test_the_strategies_with_reset_refuse_a_live_link_a_turn_from_the_reference_and_send_nothing():
+    from gprpend import feedback, teach
+
+    device, rig = sim_rig(min_angle=-4 * math.pi, max_angle=4 * math.pi)
+    sign_checked(rig)
+    device.physics.twin.reset(rig.angle + 2 * math.pi)             # the review's e3b: hanging down, one turn round
+    device.settle(1.0)
+    desired = _still(1500)
+    gains = teach.feedback_gains(device.physics.twin, bandwidth=10.0)
+    before = device.angle
+    with pytest.raises(daq.RigNotAtStart, match="about \\+1 turn"):
+        feedback.run_strategy(rig, desired, "PD alone", gains=gains, limit=5.0)
+    with pytest.raises(daq.RigNotAtStart):
+        feedback.compare_strategies(rig, desired, gains, np.zeros(1500), limit=5.0)
+    assert device.ao_volts == 0.0 and device.angle == pytest.approx(before, abs=1e-6)
+    feedback.turn_back_by_hand(rig, 0.0)                            # back at the start: it runs
+    rec = feedback.run_strategy(rig, desired, "PD alone", gains=gains, limit=5.0)
+    assert len(rec) == 1500 and abs(rec.angle).max() < 0.05
+    rig.close()
+
+
+def test_reset_on_a_plant_that_cannot_set_its_state_and_is_no_live_rig_is_refused():
+    from gprpend import feedback
+
+    class Stuck:
+        sample_rate, command_unit, can_set_state = 500.0, "V", False
+
+        def run(self, command=None, **kwargs):
+            raise AssertionError("must not run")
+
+    with pytest.raises(ValueError, match="run_live"):
+        feedback.run_strategy(Stuck(), _still(), "GP feedforward", feedforward=np.zeros(200))

@@ -431,10 +431,12 @@ def test_the_strategies_trip_at_the_absolute_limits():
     n = len(ff)
     t = np.arange(n) / 500
     still = Motion(t, np.zeros(n), np.zeros(n), np.zeros(n))
-    ends = []
+    ends = [feedback.run_strategy(rig, still, "GP feedforward", feedforward=ff).angle[-1]]
+    with pytest.raises(daq.RigNotAtStart):  # reset=True: the link is no longer at the reference's start
+        feedback.run_strategy(rig, still, "GP feedforward", feedforward=ff)
     with pytest.raises(RigTripped, match="soft position limit"):
-        for _ in range(10):  # open loop: every run starts where the last one ended
-            ends.append(feedback.run_strategy(rig, still, "GP feedforward", feedforward=ff).angle[-1])
+        for _ in range(10):  # reset=False: every run starts where the last one ended
+            ends.append(feedback.run_strategy(rig, still, "GP feedforward", feedforward=ff, reset=False).angle[-1])
     assert len(ends) == 1 and 0.2 < ends[0] < 0.35 < device.angle
     rig.home(0.0)  # the documented homing step: the link is at 0 now, the limits count from here
     assert rig.angle == 0.0

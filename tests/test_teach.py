@@ -558,6 +558,7 @@ def test_notebook04_live_rig_path_on_a_fake_daq(monkeypatch):
     plant = chooser.plant
     assert isinstance(plant, daq.LiveRig)
     try:
+        assert daq.first_move_check(plant).passed  # notebook 04 runs it first: calibrating needs a pass
         plant_cal = study.teaching_calibration(plant)  # as the notebook's panel cell does on the rig
         panel = teach_panel(plant, plant_cal, pipelines=(teach.THESIS, teach.KINESTHETIC_PD), duration=3.0,
                             scene=None)

@@ -18,6 +18,11 @@ A plant keeps its physical state between runs, like real hardware. A plant decla
 simulated pendulum, the twin), False when it cannot (the live rig: nothing but a hand moves the link,
 and its soft limits count from a fixed reference). Library code that wants a run to start from an
 angle calls :func:`start_at`, which asks the plant instead of calling ``reset`` and hoping.
+
+A plant that cannot set its state may also have a polarity check that must pass before library
+code drives it along a plan that assumes +V raises the angle (the live rig's
+:func:`~gprpend.plants.daq.first_move_check`): it has ``first_move_passed`` and
+``require_first_move(what)``, and library code calls :func:`require_first_move` first.
 """
 
 from __future__ import annotations
@@ -68,6 +73,19 @@ def start_at(plant, angle: float, velocity: float = 0.0) -> float:
         plant.reset(angle=angle, velocity=velocity)
         return angle
     return float(getattr(plant, "angle", angle))
+
+
+def require_first_move(plant, what: str) -> None:
+    """Before library code drives ``plant`` in a way that assumes +V raises the angle (``what``,
+    e.g. ``"record_bounded"``), make a plant with a polarity check (the live rig) refuse unless
+    that check passed: calls ``plant.require_first_move(what)`` (the live rig raises
+    :class:`~gprpend.plants.daq.LoopSignUnchecked`). Plants whose state can be set (the twin, the
+    simulated pendulum) and plants without such a check do nothing."""
+    if getattr(plant, "can_set_state", True):
+        return
+    check = getattr(plant, "require_first_move", None)
+    if check is not None:
+        check(what)
 
 
 def drive_plan(command, controller, n_samples) -> tuple[np.ndarray | None, int]:

@@ -133,8 +133,10 @@ class RigUnavailable(RuntimeError):
 
 
 class LoopSignUnchecked(RuntimeError):
-    """A closed-loop run was refused: :func:`first_move_check` has not passed on this rig since it
-    was opened (with a reversed loop sign the package's PD is positive feedback and runs away)."""
+    """A closed-loop run, or a calibration or playback steered by the sign of the volts, was refused:
+    :func:`first_move_check` has not passed on this rig since it was opened (with a reversed loop
+    sign the package's PD is positive feedback and runs away, and a bounded calibration steers away
+    from its start)."""
 
 
 class RigNotAtStart(RuntimeError):
@@ -732,6 +734,23 @@ class LiveRig:
         failed check makes it False again). Closed-loop runs need it."""
         return self._sign_checked
 
+    def require_first_move(self, what: str = "closed loop") -> None:
+        """Raise :class:`LoopSignUnchecked` (``what`` refused, and how to run the check) unless
+        :func:`first_move_check` passed on this rig since it was opened. Closed loop calls it, and
+        so does library code that steers by the sign of the volts (``calibration.record_bounded``,
+        ``play_motion``, ``calibrate_plant``), through :func:`gprpend.plants.base.require_first_move`."""
+        self._check_open()
+        if self._sign_checked:
+            return
+        last = (f" The last check said {self._sign_failure!r}: print its .message for what to fix."
+                if self._sign_failure else "")
+        raise LoopSignUnchecked(
+            f"{what} refused: first_move_check has not passed on this rig since it was opened. With the "
+            "link hanging free and at rest, run print(first_move_check(rig).message) (from "
+            "gprpend.plants.daq): it plays a small +V then -V pulse open loop and passes only if +V moves the "
+            "angle positive. With a reversed sign, feedback pushes the link away from its target until the "
+            "speed trip, and a calibration steered back towards its start runs away from it." + last)
+
     def run(self, command=None, *, controller: Controller | None = None,
             n_samples: int | None = None) -> Recording:
         """Play ``command`` (V, one per sample) or run ``controller`` for ``n_samples`` samples.
@@ -741,16 +760,8 @@ class LiveRig:
         """
         cmd, n = drive_plan(command, controller, n_samples)
         self._check_open()
-        if cmd is None and not self._sign_checked:
-            last = (f" The last check said {self._sign_failure!r}: print its .message for what to fix."
-                    if self._sign_failure else "")
-            raise LoopSignUnchecked(
-                "closed loop refused: first_move_check has not passed on this rig since it was opened. With the "
-                "link hanging free and at rest, run print(first_move_check(rig).message) (from "
-                "gprpend.plants.daq): it plays a small +V then -V pulse open loop and passes only if +V moves the "
-                "angle positive. "
-                "With a reversed sign, feedback pushes the link away from its target until the speed "
-                "trip." + last)
+        if cmd is None:
+            self.require_first_move("closed loop")
         if cmd is not None:
             sent = limit_commands(cmd, self.limits)
             return self._operate(lambda guard: self._playback(guard, sent, cmd, "playback", monitor=True))

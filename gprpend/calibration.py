@@ -278,8 +278,8 @@ def record_bounded(plant, seed=0, max_excursion: float = DEFAULT_MAX_EXCURSION, 
     fits the rig's free range.
 
     The plant is reset once, to rest at ``start_angle`` rad, and then keeps its state from period to
-    period (each period is one ``plant.run``; between runs a live rig holds 0 V while it hands the
-    encoder's count over). The steering assumes +V raises the angle: on a reversed rig it would
+    period (each period is one ``plant.run``; after each, a live rig holds 0 V until the link
+    rests, at most 1.5 s, so that its encoder's count is handed over without losing ticks). The steering assumes +V raises the angle: on a reversed rig it would
     steer away from the start, so a live rig must have passed
     :func:`~gprpend.plants.daq.first_move_check` (LoopSignUnchecked otherwise, nothing played). Returns one Recording: the periods' samples in order, time stamps
     continuing at the plant's rate, and the first period's metadata plus ``metadata["excitation"]``

@@ -618,7 +618,7 @@ def test_closed_loop_clocks_on_demand_output_and_late_cycles(caplog):
     reads, after = reads[:397], reads[397:]
     # each cycle reads what has arrived: one sample, or the three and two that piled up in a stall
     assert sorted(set(reads)) == [1, 2, 3] and sum(reads) == 400
-    assert sum(after) == 25  # then, with AO0 at 0 V, until the link has been still for 25 samples
+    assert after == [1]  # then, with AO0 at 0 V, one more: its last 25 samples were still, so it rests
     assert rec.metadata["late_cycles"] == 2 and rec.metadata["cycles"] == 397
     assert rec.metadata["mode"] == "closed_loop"
     assert "400 samples in 397 command updates, 2 of them covering more than one sample" in caplog.text

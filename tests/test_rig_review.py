@@ -62,8 +62,10 @@ def test_a_driver_refusing_zero_for_seconds_raises_an_exact_loud_fault_and_every
     with pytest.raises(RigFault, match="DISABLE"):
         rig.home(0.0)
     left["n"] = 0                                     # the USB link is back
-    rig.record(10)                                    # the retry at its start zeroes AO0, then it runs
+    rig.angle                                         # any call retries the zero first
     assert device.ao_volts == 0.0
+    device.settle(3.0)                                # the link coasts to rest
+    rig.record(10)
     rig.close()
 
 
@@ -250,3 +252,72 @@ def test_reset_on_a_plant_that_cannot_set_its_state_and_is_no_live_rig_is_refuse
 
     with pytest.raises(ValueError, match="run_live"):
         feedback.run_strategy(Stuck(), _still(), "GP feedforward", feedforward=np.zeros(200))
+
+
+# -- the count across back-to-back runs: handed over at rest, refused on the move ----------------------
+
+def test_back_to_back_pushes_lose_no_ticks_and_trip_at_the_true_limit():
+    device, rig = sim_rig()                                          # the review's e13c: default limits
+    cpr = device.physics.twin.params.counts_per_rad
+    reason = None
+    for _ in range(40):
+        try:
+            rig.run(np.full(50, 1.2))                                # 0.1 s pushes, one after the other
+        except RigTripped as trip:
+            reason = trip.reason
+            break
+        assert abs(rig.angle - device.angle) * cpr <= 2              # it drifted 0.32 rad in 5 runs before
+    assert "not started: the link is at 6.3" in reason and device.angle > 2 * math.pi
+    assert abs(rig.angle - device.angle) * cpr <= 2
+    rig.close()
+
+
+def test_a_bounded_calibration_without_rest_keeps_the_count():
+    from gprpend import calibration as C
+
+    device, rig = sim_rig(min_angle=-8 * math.pi, max_angle=8 * math.pi, max_speed=12.9)
+    sign_checked(rig)
+    C.record_bounded(rig, seed=0, rest=0.0)                          # drifted 0.11 rad before
+    assert abs(rig.angle - device.angle) * device.physics.twin.params.counts_per_rad <= 2
+    rig.close()
+
+
+def test_a_run_is_refused_while_the_link_turns_and_nothing_is_sent():
+    device, rig = sim_rig()
+    device.physics.twin.reset(0.0, velocity=3.0)                     # a hand spun it
+    with pytest.raises(RigTripped, match="not started: the link is moving") as info:
+        rig.run(np.full(100, 1.0))
+    assert info.value.recording.metadata["trip_sample"] is None and device.ao_volts == 0.0
+    device.settle(3.0)
+    assert abs(rig.angle - device.angle) * device.physics.twin.params.counts_per_rad <= 1
+    rig.run(np.zeros(10))                                            # at rest again: it runs
+    rig.close()
+
+
+# -- a late restart of the idle counter marks the reference lost -------------------------------------
+
+@pytest.mark.parametrize("fault", [sim.DaqError("injected", -50405), KeyboardInterrupt()])
+def test_an_idle_counter_that_restarts_only_on_a_second_try_marks_the_reference_lost(monkeypatch, fault):
+    device, rig = sim_rig(min_angle=-3.0, max_angle=3.0)
+    real_start = sim.SimTask.start
+    starts = {"n": 0}
+
+    def fourth_start_fails(task, *args, **kwargs):   # the review's e15 "play start#4": the idle counter's
+        starts["n"] += 1                              # restart after the playback
+        if starts["n"] == 4:
+            raise fault
+        return real_start(task, *args, **kwargs)
+
+    monkeypatch.setattr(sim.SimTask, "start", fourth_start_fails)
+    try:
+        rig.run(np.r_[np.full(200, 0.6), np.zeros(50)])
+    except KeyboardInterrupt:
+        pass
+    assert starts["n"] > 4 and device.ao_volts == 0.0
+    with pytest.raises(RuntimeError, match="not counted"):
+        rig.reference
+    with pytest.raises(RuntimeError, match=r"rig\.home"):
+        rig.run(np.zeros(10))
+    rig.home(0.0)
+    assert rig.reference.startswith("homed") and len(rig.run(np.zeros(10))) == 10
+    rig.close()

@@ -213,6 +213,10 @@ def test_a_driver_call_failing_at_any_point_of_a_run_or_its_stop_still_ends_at_z
         assert device.failed is not None and device.ao_volts == 0.0, state
         if not (fault == "driver error" and device.failed == "close"):  # a refused close leaves that task (logged)
             assert only_the_idle_counter_is_open(device), state
+            if device.failed == "start" and rig._reference_lost:  # the idle counter restarted late:
+                with pytest.raises(RuntimeError, match=r"not counted.*rig\.home"):  # ticks may be lost
+                    one_run(rig, mode)
+                rig.home(0.0)
             assert len(one_run(rig, mode)) == 15, state  # the rig is intact
         rig.close()
         assert device.ao_volts == 0.0
@@ -450,20 +454,19 @@ def test_the_strategies_trip_at_the_absolute_limits():
     assert device.ao_volts == 0.0
 
 
-def test_the_count_loses_nothing_at_rest_and_little_while_moving_across_runs():
+def test_the_count_loses_nothing_across_runs_that_end_at_rest_or_turning():
     device, rig = sim_rig(min_angle=-8 * math.pi, max_angle=8 * math.pi)
     for sign in (1, -1) * 5:  # ten runs that each end at rest: the hand-overs lose nothing
         rig.run(sign * pulse())
     cpr = device.physics.twin.params.counts_per_rad
     assert abs(rig.angle - device.angle) * cpr <= 1
     speeds = []
-    for sign in (1, -1, 1, -1, 1):  # five runs that end with the link turning
-        rig.run(np.full(300, 0.45 * sign))
-        speeds.append(abs(device.velocity))
-    rig.run(np.zeros(500))
-    lost = abs(device.angle - rig.angle)
+    for sign in (1, -1, 1, -1, 1):  # five runs that end with the link turning: followed until it rests
+        rec = rig.run(np.full(300, 0.45 * sign))
+        speeds.append(abs(float(np.diff(rec.angle[-6:]).mean()) * 500))
+        assert device.velocity == pytest.approx(0.0, abs=0.05)
     assert min(speeds) > 0.3
-    assert 0 < lost < sum(2 * v * 0.010 for v in speeds)  # out of one run and into the next: under 10 ms each
+    assert abs(rig.angle - device.angle) * cpr <= 2
 
 
 def test_require_start_refuses_a_link_a_turn_away_and_passes_one_at_the_start():

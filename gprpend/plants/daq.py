@@ -40,15 +40,17 @@ passed on that rig since it was opened, which needs +V to move the angle positiv
 opened, or where :meth:`LiveRig.home` declared it; nothing else moves that reference, so the soft
 limits of :class:`SafetyLimits` are absolute. Between runs an on-demand counter task counts the
 encoder (read by :attr:`LiveRig.angle`); each run hands the count over to its hardware-timed
-counter and back. Ticks in a hand-over are not counted: two driver calls at the start of a run
-(close one counter, start the other), three at its end (read, close, start), 6 and 9 ms at 3 ms per
-USB call, so a link at rest loses nothing and one turning at 1 rad/s about 0.006 and 0.009 rad.
-After a trip, a signal, an error or a closed-loop run, the run's counter first follows the link
-until it rests (at most 1.5 s, or until another signal arrives), so the coast is counted; only a
-playback that ends with the link still turning (back-to-back excitation periods) hands over on the
-move. If counting stops for any other reason (a driver error) the rig says so and refuses to run
-until it is homed again. Only one LiveRig per device can be open (it keeps ctr0 reserved), in this
-process or another. The rig cannot move the link or set its state (``can_set_state`` is False, and
+counter and back. The board has one counter for the encoder, so ticks in a hand-over are not
+counted (two driver calls at the start of a run, three at its end: 6 and 9 ms at 3 ms per USB
+call; at 6 rad/s a hand-over on the move loses about 0.06 rad). So neither happens on the move:
+at its end, every run's counter follows the link until it rests (its last 25 samples within 2
+ticks; at most 1.5 s, or until another signal arrives; only a link still turning after that is
+handed over on the move), and a run refuses to start (:class:`RigTripped`, "not started: the
+link is moving", nothing sent) if two reads of the idle counter differ by more than 2 ticks
+(0.03 rad/s at 3 ms per read). On the simulated device, back-to-back 0.12 s pushes at 1.2 V keep
+the count within 2 ticks of the true angle (``tests/test_rig_review.py``). If counting stops for
+any other reason (a driver error) the rig says so and refuses to run until it is homed again.
+Only one LiveRig per device can be open (it keeps ctr0 reserved), in this process or another. The rig cannot move the link or set its state (``can_set_state`` is False, and
 :meth:`LiveRig.reset` refuses): library code starts runs with :func:`gprpend.plants.base.start_at`,
 which leaves the live rig where it is.
 
@@ -954,8 +956,17 @@ class LiveRig:
             raise Interrupted(None)
 
     def _hand_over_in(self, run: _Run, check_limits: bool) -> None:
-        """Read the idle counter, refuse to start outside the soft limits, start the run's counter."""
+        """Read the idle counter twice; refuse to start while the link moves (the ticks of the
+        hand-over would be lost) or outside the soft limits; else start the run's counter."""
+        before = self._read_idle()
         run.last_ticks = start = self._read_idle()
+        if abs(start - before) > _REST_TICKS:
+            turned = math.degrees(abs(float(self.config.ticks_to_angle(start - before))))
+            run.trip = (f"not started: the link is moving ({abs(start - before)} ticks, {turned:.2f} deg, between "
+                        f"two reads of the encoder's counter, more than the {_REST_TICKS} allowed): handing the "
+                        f"count over to the run's counter on the move would lose ticks, and the soft limits with "
+                        f"them. Wait until it rests (or hold it still) and run again")
+            return
         if check_limits:
             a = float(self.config.ticks_to_angle(start))
             lim = self.limits
@@ -984,6 +995,7 @@ class LiveRig:
                 log.warning("could not read the encoder's last samples: %r", exc)
         self._close_tasks([run.ci], run)
         self._ticks = run.last_ticks
+        failed = None
         for task in (run.next_idle, run.next_idle, None, None):  # the counter made for this, else a new one
             if task is not None and task not in run.tasks:  # closed after a failed start
                 continue
@@ -993,16 +1005,28 @@ class LiveRig:
                     run.tasks.remove(task)  # the rig's now, not the run's
                 break
             except Exception as exc:
+                failed = failed or f"the driver refused ({exc})"
                 log.error("could not restart the idle encoder counter: %s", exc)
                 if task is not None:
                     self._close_tasks([task], run)
             except BaseException as exc:  # noqa: B036 - interrupted inside the driver: try again
+                failed = failed or f"it was interrupted ({exc!r})"
                 run.interrupted = run.interrupted or exc
                 log.warning("restarting the idle encoder counter was interrupted (%r): again", exc)
         else:
             self._reference_lost = ("the encoder is no longer counted between runs (its counter could not be "
                                     "restarted): the soft limits are not absolute any more")
             log.critical(self._reference_lost)
+            return self._close_spare_idle(run)
+        if failed is not None:  # it counts again, but not what the link did while it did not
+            self._reference_lost = (f"the encoder's counter did not restart at once after a run ({failed}): the "
+                                    f"ticks in between were not counted, so the angle and the soft limits may be "
+                                    f"off")
+            log.critical(self._reference_lost)
+        self._close_spare_idle(run)
+
+    def _close_spare_idle(self, run: _Run) -> None:
+        """Close the counter made for the hand-over back if it did not become the idle counter."""
         if self._idle is not run.next_idle and run.next_idle is not None:
             self._close_tasks([run.next_idle], run)
 
@@ -1072,7 +1096,7 @@ class LiveRig:
         fault = None
         if run.ao is not None and not run.complete:  # AO0 may be driving: zero first
             fault = self._zero(run)
-            self._follow_coast(run, guard)
+        self._follow_coast(run, guard)  # every run: the count is handed back with the link at rest
         self._hand_over_out(run)
         if run.ao is not None and run.complete:  # the buffer's last sample already returned AO0 to 0 V
             fault = self._zero(run)
@@ -1089,12 +1113,13 @@ class LiveRig:
     def _follow_coast(self, run: _Run, guard) -> None:
         """After a stop, keep reading the run's counter until the link rests (the last
         ``_REST_SAMPLES`` within ``_REST_TICKS``), ``_COAST_SECONDS`` pass, or another signal
-        arrives, so that the hand-over to the idle counter loses no coasting motion."""
+        arrives, so that the hand-over to the idle counter loses no coasting motion. The run's own
+        last samples count: a run that ended at rest hands over after one more read."""
         if not (run.handed_over and run.clocked):
             return
         start, signals = run.last_ticks, len(guard.received)
         budget = int(_COAST_SECONDS * self.config.sample_rate)
-        recent: list[int] = []
+        recent = [int(v) for v in run.ticks[max(0, run.got - _REST_SAMPLES):run.got]]
         try:
             while budget > 0 and len(guard.received) == signals:
                 waiting = run.ci.in_stream.avail_samp_per_chan
@@ -1304,7 +1329,9 @@ def first_move_check(rig: LiveRig, volts: float = 0.5, ramp: float = 0.25, hold:
     encoder's (``DaqConfig(encoder_sign=...)``: the link turns clockwise at +V but reads
     negative). The software cannot see which way the link turns, only what the encoder reads:
     watch the link during the + pulse (both reversed at once reads right and passes, but pushes
-    then read positive).
+    then read positive). Nor can it see the angle's scale: the message gives the degrees each pulse
+    turned by the encoder's count, for the operator to compare by eye with the link (a wrong
+    ``pulses_per_rev``, ``encoder_on`` or ``gear_ratio`` scales every soft limit and the speed trip).
     """
     if not isinstance(rig, LiveRig):
         raise TypeError(f"rig must be a LiveRig, got {type(rig).__name__}")
@@ -1331,18 +1358,25 @@ def first_move_check(rig: LiveRig, volts: float = 0.5, ramp: float = 0.25, hold:
     seen = (f"+{volts:g} V moved the angle {up:+d} counts ({up * deg:+.1f} deg), "
             f"-{volts:g} V {down:+d} counts ({down * deg:+.1f} deg)")
     fsr = f"FSR read {rec.fsr.min():.2f}..{rec.fsr.max():.2f} V (about 0 V when untouched)"
+    cfg = rig.config
+    scale = (f"Check by eye that the link really turned about {abs(up * deg):.0f} deg and then "
+             f"{abs(down * deg):.0f} deg back: if it turned much more or less, the angle scale is wrong "
+             f"(pulses_per_rev={cfg.pulses_per_rev}, encoder_on={cfg.encoder_on!r}"
+             f"{f', gear_ratio={cfg.gear_ratio:g}' if cfg.encoder_on == 'motor' else ''}; the package's "
+             f"gear_ratio is an estimate) and every soft limit and the speed trip are off by the same "
+             f"factor: close the rig and fix DaqConfig.")
     if passed:
         message = (f"OK: {seen}: +V reads positive, closed loop allowed. Check by eye that the link turned "
                    f"clockwise (seen from the front) at +{volts:g} V: if it turned counter-clockwise, the drive "
                    f"AND the encoder are both reversed; reverse the drive's polarity in the wiring and set "
-                   f"DaqConfig(encoder_sign={-sign}). {fsr}.")
+                   f"DaqConfig(encoder_sign={-sign}). {scale} {fsr}.")
     elif moved and up < 0 < down:
         message = (f"REVERSED: {seen}: +V reads negative, so feedback would push the link away from its target; "
                    f"closed loop stays refused. Run the check again and watch the link at +{volts:g} V. If it "
                    f"turns clockwise (seen from the front), the encoder reads backwards: close the rig and open it "
                    f"with DaqConfig(encoder_sign={-sign}) (in a notebook: plant_chooser(rig_config=...)). If it "
                    f"turns counter-clockwise, the drive's polarity is reversed: fix it in the wiring (the drive's "
-                   f"command input + and -), keep encoder_sign={sign}. {fsr}.")
+                   f"command input + and -), keep encoder_sign={sign}. {scale} {fsr}.")
     elif moved:
         message = (f"moved, but the same way for both signs: {seen}. Check that AO0 drives the command input "
                    f"(not an enable or a speed-limit input) and that the link is not resting on a stop. {fsr}.")

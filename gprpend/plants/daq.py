@@ -70,8 +70,10 @@ counts the updates that covered more than one sample), and ``command[k]`` record
 spanning more than ``max_lag`` stop a run, set AO0 to 0 V and raise :class:`RigTripped` with the
 reason and the partial recording. A run that would start outside the soft limits is refused before
 anything moves. The stop writes 0 V through the task that owns AO0 (stopping a buffered
-generation first), retrying until the driver takes it, and falls back to a fresh task; only if the
-driver refuses every way does it raise :class:`RigFault`, loudly. From the sample where a limit is
+generation first), falls back to a fresh task if the driver refuses, and retries with a pause
+doubling from 2 ms to 0.25 s (20 attempts, about 3.3 s); only if the driver still refuses does it
+raise :class:`RigFault`, loudly, saying what AO0 may still be at, and every later call on the rig
+(and Python's exit) tries 0 V again before anything else. From the sample where a limit is
 crossed to 0 V on AO0, measured on the simulated device at 3 ms per driver call
 (``benchmarks/bench_rig.py latency``): 13-17 ms in playback (two reads, then stop, on-demand timing
 and the zero through the generation's own task), 6-14 ms in closed loop. The trips act between

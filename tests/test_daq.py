@@ -560,9 +560,10 @@ def test_a_failed_zero_write_on_close_is_retried_and_a_refusing_driver_is_loud(m
         raise fake_nidaqmx.DaqError("USB transfer failed", -50405)
 
     monkeypatch.setattr(fake_nidaqmx.FakeTask, "write", refusing_write)
-    with caplog.at_level(logging.CRITICAL, logger="gprpend.plants.daq"), pytest.raises(daq.RigFault, match="SWITCH"):
+    monkeypatch.setattr(daq.time, "sleep", lambda s: None)  # the back-off's pauses (tested in test_rig_review)
+    with caplog.at_level(logging.CRITICAL, logger="gprpend.plants.daq"), pytest.raises(daq.RigFault, match="DISABLE"):
         rig.close()
-    assert "SWITCH THE SERVO DRIVE OFF" in caplog.text
+    assert "DISABLE THE SERVO DRIVE NOW" in caplog.text
     with pytest.raises(RuntimeError, match="closed"):
         rig.run(np.zeros(3))                      # no more runs, but still known to the exit hook
     assert rig in daq._OPEN_RIGS
@@ -617,7 +618,7 @@ def test_closed_loop_clocks_on_demand_output_and_late_cycles(caplog):
     reads, after = reads[:397], reads[397:]
     # each cycle reads what has arrived: one sample, or the three and two that piled up in a stall
     assert sorted(set(reads)) == [1, 2, 3] and sum(reads) == 400
-    assert sum(after) == 25  # then, with AO0 at 0 V, until the link has been still for 25 samples
+    assert after == [1]  # then, with AO0 at 0 V, one more: its last 25 samples were still, so it rests
     assert rec.metadata["late_cycles"] == 2 and rec.metadata["cycles"] == 397
     assert rec.metadata["mode"] == "closed_loop"
     assert "400 samples in 397 command updates, 2 of them covering more than one sample" in caplog.text

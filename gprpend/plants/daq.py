@@ -40,15 +40,17 @@ passed on that rig since it was opened, which needs +V to move the angle positiv
 opened, or where :meth:`LiveRig.home` declared it; nothing else moves that reference, so the soft
 limits of :class:`SafetyLimits` are absolute. Between runs an on-demand counter task counts the
 encoder (read by :attr:`LiveRig.angle`); each run hands the count over to its hardware-timed
-counter and back. Ticks in a hand-over are not counted: two driver calls at the start of a run
-(close one counter, start the other), three at its end (read, close, start), 6 and 9 ms at 3 ms per
-USB call, so a link at rest loses nothing and one turning at 1 rad/s about 0.006 and 0.009 rad.
-After a trip, a signal, an error or a closed-loop run, the run's counter first follows the link
-until it rests (at most 1.5 s, or until another signal arrives), so the coast is counted; only a
-playback that ends with the link still turning (back-to-back excitation periods) hands over on the
-move. If counting stops for any other reason (a driver error) the rig says so and refuses to run
-until it is homed again. Only one LiveRig per device can be open (it keeps ctr0 reserved), in this
-process or another. The rig cannot move the link or set its state (``can_set_state`` is False, and
+counter and back. The board has one counter for the encoder, so ticks in a hand-over are not
+counted (two driver calls at the start of a run, three at its end: 6 and 9 ms at 3 ms per USB
+call; at 6 rad/s a hand-over on the move loses about 0.06 rad). So neither happens on the move:
+at its end, every run's counter follows the link until it rests (its last 25 samples within 2
+ticks; at most 1.5 s, or until another signal arrives; only a link still turning after that is
+handed over on the move), and a run refuses to start (:class:`RigTripped`, "not started: the
+link is moving", nothing sent) if two reads of the idle counter differ by more than 2 ticks
+(0.03 rad/s at 3 ms per read). On the simulated device, back-to-back 0.12 s pushes at 1.2 V keep
+the count within 2 ticks of the true angle (``tests/test_rig_review.py``). If counting stops for
+any other reason (a driver error) the rig says so and refuses to run until it is homed again.
+Only one LiveRig per device can be open (it keeps ctr0 reserved), in this process or another. The rig cannot move the link or set its state (``can_set_state`` is False, and
 :meth:`LiveRig.reset` refuses): library code starts runs with :func:`gprpend.plants.base.start_at`,
 which leaves the live rig where it is.
 
@@ -68,8 +70,10 @@ counts the updates that covered more than one sample), and ``command[k]`` record
 spanning more than ``max_lag`` stop a run, set AO0 to 0 V and raise :class:`RigTripped` with the
 reason and the partial recording. A run that would start outside the soft limits is refused before
 anything moves. The stop writes 0 V through the task that owns AO0 (stopping a buffered
-generation first), retrying until the driver takes it, and falls back to a fresh task; only if the
-driver refuses every way does it raise :class:`RigFault`, loudly. From the sample where a limit is
+generation first), falls back to a fresh task if the driver refuses, and retries with a pause
+doubling from 2 ms to 0.25 s (20 attempts, about 3.3 s); only if the driver still refuses does it
+raise :class:`RigFault`, loudly, saying what AO0 may still be at, and every later call on the rig
+(and Python's exit) tries 0 V again before anything else. From the sample where a limit is
 crossed to 0 V on AO0, measured on the simulated device at 3 ms per driver call
 (``benchmarks/bench_rig.py latency``): 13-17 ms in playback (two reads, then stop, on-demand timing
 and the zero through the generation's own task), 6-14 ms in closed loop. The trips act between
@@ -103,6 +107,7 @@ import math
 import numbers
 import os
 import threading
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -132,8 +137,10 @@ class RigUnavailable(RuntimeError):
 
 
 class LoopSignUnchecked(RuntimeError):
-    """A closed-loop run was refused: :func:`first_move_check` has not passed on this rig since it
-    was opened (with a reversed loop sign the package's PD is positive feedback and runs away)."""
+    """A closed-loop run, or a calibration or playback steered by the sign of the volts, was refused:
+    :func:`first_move_check` has not passed on this rig since it was opened (with a reversed loop
+    sign the package's PD is positive feedback and runs away, and a bounded calibration steers away
+    from its start)."""
 
 
 class RigNotAtStart(RuntimeError):
@@ -211,8 +218,11 @@ class DaqConfig:
         gear = _within("gear_ratio", positive("gear_ratio", self.gear_ratio), spec.GEAR_RATIO_RANGE,
                        "motor revolutions per output revolution (a reduction)")
         object.__setattr__(self, "gear_ratio", gear)
-        if self.encoder_sign not in (1, -1) or isinstance(self.encoder_sign, bool):
-            raise ValueError(f"encoder_sign must be +1 or -1, got {self.encoder_sign!r}")
+        sign = self.encoder_sign
+        if (not isinstance(sign, numbers.Integral) or isinstance(sign, (bool, np.bool_))
+                or sign not in (1, -1)):
+            raise ValueError(f"encoder_sign must be the integer 1 or -1, got {sign!r}")
+        object.__setattr__(self, "encoder_sign", int(sign))
         if self.fsr_terminal not in _TERMINALS:
             raise ValueError(f"fsr_terminal must be one of {_TERMINALS}, got {self.fsr_terminal!r}")
         rate = _within("sample_rate", positive("sample_rate", self.sample_rate), spec.SAMPLE_RATE_RANGE,
@@ -480,7 +490,9 @@ def _missing_channels(device, config: DaqConfig) -> list[str]:
 # -- the rig --------------------------------------------------------------------------------------
 
 class RigFault(RuntimeError):
-    """The driver refused every attempt to set AO0 to 0 V: switch the servo drive off now."""
+    """The driver refused every attempt to set AO0 to 0 V for seconds: disable the servo drive now.
+    The rig keeps trying on every later call (``run``, ``record``, ``home``, ``angle``, ``close``)
+    and at Python's exit, and refuses to run until a 0 V write succeeds."""
 
 
 def _check_limits(limits, config: DaqConfig) -> None:
@@ -500,7 +512,8 @@ def _check_limits(limits, config: DaqConfig) -> None:
 
 _OPEN_RIGS: "set[LiveRig]" = set()  # kept alive until closed: an open rig holds ctr0 and AO0's zero
 _TASK_NUMBERS = itertools.count()
-_ZERO_ATTEMPTS = 20  # tries to write 0 V when a driver call is interrupted (a refusal counts thrice)
+_ZERO_ATTEMPTS = 20  # tries to write 0 V (refused or interrupted) before a RigFault; each later call tries again
+_ZERO_BACKOFF = (0.002, 0.25)  # s: the pause after the first refusal, doubling up to the second (3.3 s in all)
 _CLOSE_ATTEMPTS = 5
 
 
@@ -546,6 +559,8 @@ class _Run:
         self.clocked = False          # the AI master (the sample clock) was started
         self.coast = 0.0              # rad the link turned after the stop, until it came to rest
         self.interrupted = None       # an exception (a KeyboardInterrupt) a driver call raised in the stop
+        self.peak_command = 0.0       # V: the largest |command| this run sent to AO0
+        self.last_command = None      # V: closed loop only, the last command written on demand
 
 
 class LiveRig:
@@ -583,9 +598,8 @@ class LiveRig:
                 raise RigUnavailable(f"{other!r} is still open on this device (it keeps the encoder's counter "
                                      f"reserved): use it, or close it first (gprpend.plants.daq.close_all() closes "
                                      f"every open rig)")
-        self.config = config
+        self._config = config
         self._limits = limits
-        self.sample_rate = config.sample_rate
         self.status = reason
         self._lock = threading.RLock()
         self._tasks: list = []        # every task this rig has open
@@ -600,6 +614,7 @@ class LiveRig:
         self._closed = False
         self._sign_checked = False    # first_move_check passed on this rig (closed loop needs it)
         self._sign_failure = None     # the last failed check's message, for the refusal
+        self._ao_unsafe = None        # what AO0 may still be at, while a 0 V write has failed (else None)
         try:
             with _guard():
                 try:
@@ -635,6 +650,17 @@ class LiveRig:
         return self._nx
 
     @property
+    def config(self) -> DaqConfig:
+        """The :class:`DaqConfig` this rig was opened with (read-only: it sets the angle scale and sign
+        that :func:`first_move_check` checked; a new config means a new LiveRig)."""
+        return self._config
+
+    @property
+    def sample_rate(self) -> float:
+        """Samples per second, Hz: ``config.sample_rate`` (read-only)."""
+        return self._config.sample_rate
+
+    @property
     def limits(self) -> SafetyLimits:
         """The :class:`SafetyLimits` every run obeys; assign new ones between runs (checked)."""
         return self._limits
@@ -646,9 +672,13 @@ class LiveRig:
 
     @property
     def angle(self) -> float:
-        """The link's angle now, rad, from the reference (read from the encoder's counter)."""
+        """The link's angle now, rad, from the reference (read from the encoder's counter). A closed
+        rig counts nothing: reading it raises RuntimeError."""
+        self._check_open()
         if self._lock.acquire(blocking=False):  # a run in another thread: its newest reading
             try:
+                if not self._closed and self._run_thread is None:
+                    self._retry_zero()
                 if not self._closed and self._run_thread is None and self._idle is not None:
                     with _guard():
                         self._ticks = self._read_idle()
@@ -669,9 +699,13 @@ class LiveRig:
 
         The only call that moves the angle reference, and with it the soft limits (which stay at
         their values in the new frame). Put the link where you mean by hand first, with the drive
-        disabled. Homing also restores a reference lost to a counting error.
+        disabled. Homing also restores a reference lost to a counting error. ``angle`` must lie
+        within +-``spec.MAX_TRAVEL`` (8 pi rad, the soft limits' own bound), ValueError otherwise.
         """
         angle = finite("angle", angle)
+        if abs(angle) > spec.MAX_TRAVEL:
+            raise ValueError(f"home angle must lie within +-{spec.MAX_TRAVEL:.4g} rad (four output revolutions, "
+                             f"the bound of the soft limits), got {angle}")
         with self._lock:
             self._check_idle_call("home")
             with _guard():
@@ -704,6 +738,23 @@ class LiveRig:
         failed check makes it False again). Closed-loop runs need it."""
         return self._sign_checked
 
+    def require_first_move(self, what: str = "closed loop") -> None:
+        """Raise :class:`LoopSignUnchecked` (``what`` refused, and how to run the check) unless
+        :func:`first_move_check` passed on this rig since it was opened. Closed loop calls it, and
+        so does library code that steers by the sign of the volts (``calibration.record_bounded``,
+        ``play_motion``, ``calibrate_plant``), through :func:`gprpend.plants.base.require_first_move`."""
+        self._check_open()
+        if self._sign_checked:
+            return
+        last = (f" The last check said {self._sign_failure!r}: print its .message for what to fix."
+                if self._sign_failure else "")
+        raise LoopSignUnchecked(
+            f"{what} refused: first_move_check has not passed on this rig since it was opened. With the "
+            "link hanging free and at rest, run print(first_move_check(rig).message) (from "
+            "gprpend.plants.daq): it plays a small +V then -V pulse open loop and passes only if +V moves the "
+            "angle positive. With a reversed sign, feedback pushes the link away from its target until the "
+            "speed trip, and a calibration steered back towards its start runs away from it." + last)
+
     def run(self, command=None, *, controller: Controller | None = None,
             n_samples: int | None = None) -> Recording:
         """Play ``command`` (V, one per sample) or run ``controller`` for ``n_samples`` samples.
@@ -713,16 +764,8 @@ class LiveRig:
         """
         cmd, n = drive_plan(command, controller, n_samples)
         self._check_open()
-        if cmd is None and not self._sign_checked:
-            last = (f" The last check said {self._sign_failure!r}: print its .message for what to fix."
-                    if self._sign_failure else "")
-            raise LoopSignUnchecked(
-                "closed loop refused: first_move_check has not passed on this rig since it was opened. With the "
-                "link hanging free and at rest, run print(first_move_check(rig).message) (from "
-                "gprpend.plants.daq): it plays a small +V then -V pulse open loop and passes only if +V moves the "
-                "angle positive. "
-                "With a reversed sign, feedback pushes the link away from its target until the speed "
-                "trip." + last)
+        if cmd is None:
+            self.require_first_move("closed loop")
         if cmd is not None:
             sent = limit_commands(cmd, self.limits)
             return self._operate(lambda guard: self._playback(guard, sent, cmd, "playback", monitor=True))
@@ -748,6 +791,8 @@ class LiveRig:
         """
         if self._run_thread is threading.current_thread():  # from inside a run (a controller)
             self._stop_requested = self._close_requested = True
+            log.warning("close() called from inside a run: the run stops now, and the rig closes (AO0 to 0 V) "
+                        "as soon as it has")
             return
         if self._run_thread is not None:
             self._stop_requested = True
@@ -798,6 +843,16 @@ class LiveRig:
         self._check_open()
         if self._run_thread is not None:
             raise RuntimeError(f"{what}() while a run is active")
+        self._retry_zero()
+
+    def _retry_zero(self) -> None:
+        """If an earlier 0 V write failed, try again now (holding the lock); RigFault if it fails again."""
+        if self._ao_unsafe is None:
+            return
+        with _guard():
+            fault = self._zero(_Run(0))
+        if fault is not None:
+            raise fault
 
     def _task(self, tasks: list, role: str):
         """A new task, remembered in ``tasks`` and by the rig the moment it exists."""
@@ -876,11 +931,12 @@ class LiveRig:
             self._check_open()
             if self._run_thread is not None:
                 raise RuntimeError("a run is already active: a controller cannot start another run")
+            self._retry_zero()
             if self._reference_lost:
                 raise RuntimeError(f"{self._reference_lost}; call rig.home(angle) to set a new reference")
-            self._run_thread = threading.current_thread()
-            self._stop_requested = False
-            try:
+            try:  # set inside the try: an interrupt landing anywhere from here on clears it
+                self._run_thread = threading.current_thread()
+                self._stop_requested = False
                 with _guard() as guard:
                     try:
                         self._close_tasks(list(self._refused))
@@ -902,8 +958,17 @@ class LiveRig:
             raise Interrupted(None)
 
     def _hand_over_in(self, run: _Run, check_limits: bool) -> None:
-        """Read the idle counter, refuse to start outside the soft limits, start the run's counter."""
+        """Read the idle counter twice; refuse to start while the link moves (the ticks of the
+        hand-over would be lost) or outside the soft limits; else start the run's counter."""
+        before = self._read_idle()
         run.last_ticks = start = self._read_idle()
+        if abs(start - before) > _REST_TICKS:
+            turned = math.degrees(abs(float(self.config.ticks_to_angle(start - before))))
+            run.trip = (f"not started: the link is moving ({abs(start - before)} ticks, {turned:.2f} deg, between "
+                        f"two reads of the encoder's counter, more than the {_REST_TICKS} allowed): handing the "
+                        f"count over to the run's counter on the move would lose ticks, and the soft limits with "
+                        f"them. Wait until it rests (or hold it still) and run again")
+            return
         if check_limits:
             a = float(self.config.ticks_to_angle(start))
             lim = self.limits
@@ -932,6 +997,7 @@ class LiveRig:
                 log.warning("could not read the encoder's last samples: %r", exc)
         self._close_tasks([run.ci], run)
         self._ticks = run.last_ticks
+        failed = None
         for task in (run.next_idle, run.next_idle, None, None):  # the counter made for this, else a new one
             if task is not None and task not in run.tasks:  # closed after a failed start
                 continue
@@ -941,26 +1007,41 @@ class LiveRig:
                     run.tasks.remove(task)  # the rig's now, not the run's
                 break
             except Exception as exc:
+                failed = failed or f"the driver refused ({exc})"
                 log.error("could not restart the idle encoder counter: %s", exc)
                 if task is not None:
                     self._close_tasks([task], run)
             except BaseException as exc:  # noqa: B036 - interrupted inside the driver: try again
+                failed = failed or f"it was interrupted ({exc!r})"
                 run.interrupted = run.interrupted or exc
                 log.warning("restarting the idle encoder counter was interrupted (%r): again", exc)
         else:
             self._reference_lost = ("the encoder is no longer counted between runs (its counter could not be "
                                     "restarted): the soft limits are not absolute any more")
             log.critical(self._reference_lost)
+            return self._close_spare_idle(run)
+        if failed is not None:  # it counts again, but not what the link did while it did not
+            self._reference_lost = (f"the encoder's counter did not restart at once after a run ({failed}): the "
+                                    f"ticks in between were not counted, so the angle and the soft limits may be "
+                                    f"off")
+            log.critical(self._reference_lost)
+        self._close_spare_idle(run)
+
+    def _close_spare_idle(self, run: _Run) -> None:
+        """Close the counter made for the hand-over back if it did not become the idle counter."""
         if self._idle is not run.next_idle and run.next_idle is not None:
             self._close_tasks([run.next_idle], run)
 
     def _zero(self, run: _Run):
         """Set AO0 to 0 V through the run's AO task (the one that owns AO0), else through a new task.
 
-        Retries a write interrupted inside the driver; returns None, or a RigFault if the driver
-        refused three times (logged critical: switch the drive off).
+        Retries up to ``_ZERO_ATTEMPTS`` times: at once after an interrupted write, after a pause
+        doubling from 2 ms to 0.25 s after a refusal (about 3.3 s of refusals in all, so a USB hiccup
+        passes). Returns None once AO0 is at 0 V, or a RigFault that says what AO0 may still be at
+        (logged critical); the rig then remembers it and tries again on every later call.
         """
         owner, refusals = run.ao, []
+        pause = _ZERO_BACKOFF[0]
         sample_timing = self._constants().SampleTimingType
         for _attempt in range(_ZERO_ATTEMPTS):
             try:
@@ -972,20 +1053,33 @@ class LiveRig:
                     owner.write(0.0, auto_start=True)
                 else:
                     self._zero_new_task()
+                if self._ao_unsafe is not None:
+                    log.critical("AO0 is at 0 V again, after %d more attempts (it was %s)", len(refusals) + 1,
+                                 self._ao_unsafe)
+                self._ao_unsafe = None
                 return None
             except Exception as exc:  # the driver refused: drop the owner and write through a new task
                 refusals.append(exc)
-                log.error("setting AO0 to 0 V failed (%s); trying again", exc)
+                log.error("setting AO0 to 0 V failed (%s); trying again in %.0f ms", exc, 1000 * pause)
                 if owner is not None:
                     self._close_tasks([owner], run)
                     owner = run.ao = None
-                if len(refusals) >= 3:
-                    break
+                time.sleep(pause)
+                pause = min(2 * pause, _ZERO_BACKOFF[1])
             except BaseException as exc:  # noqa: B036 - interrupted inside the driver: write again
                 log.warning("setting AO0 to 0 V was interrupted (%r): writing again", exc)
-        last = refusals[-1] if refusals else f"interrupted {_ZERO_ATTEMPTS} times"
-        fault = RigFault(f"AO0 could NOT be set to 0 V ({len(refusals)} refusals, last: {last}): SWITCH THE SERVO "
-                         f"DRIVE OFF NOW, then check the USB link and NI MAX")
+        if run.last_command is not None:
+            holding = f"{run.last_command:+.2f} V, the last command written"
+        elif run.peak_command:
+            holding = f"any value the run was playing, up to {run.peak_command:.2f} V either way"
+        else:
+            holding = self._ao_unsafe or "the last command of the last run"
+        self._ao_unsafe = holding
+        last = f"{len(refusals)} refusals, the last: {refusals[-1]}" if refusals else "every write interrupted"
+        fault = RigFault(f"AO0 could NOT be set to 0 V after {_ZERO_ATTEMPTS} attempts ({last}). AO0 may still be "
+                         f"at {holding}, and nothing is watching the link: DISABLE THE SERVO DRIVE NOW (its enable "
+                         f"switch or e-stop). Then check the USB cable and NI MAX. Every later call on this rig "
+                         f"(run, home, angle, close) and Python's exit try 0 V again; no run starts until one works")
         log.critical(str(fault))
         return fault
 
@@ -1004,7 +1098,7 @@ class LiveRig:
         fault = None
         if run.ao is not None and not run.complete:  # AO0 may be driving: zero first
             fault = self._zero(run)
-            self._follow_coast(run, guard)
+        self._follow_coast(run, guard)  # every run: the count is handed back with the link at rest
         self._hand_over_out(run)
         if run.ao is not None and run.complete:  # the buffer's last sample already returned AO0 to 0 V
             fault = self._zero(run)
@@ -1021,12 +1115,13 @@ class LiveRig:
     def _follow_coast(self, run: _Run, guard) -> None:
         """After a stop, keep reading the run's counter until the link rests (the last
         ``_REST_SAMPLES`` within ``_REST_TICKS``), ``_COAST_SECONDS`` pass, or another signal
-        arrives, so that the hand-over to the idle counter loses no coasting motion."""
+        arrives, so that the hand-over to the idle counter loses no coasting motion. The run's own
+        last samples count: a run that ended at rest hands over after one more read."""
         if not (run.handed_over and run.clocked):
             return
         start, signals = run.last_ticks, len(guard.received)
         budget = int(_COAST_SECONDS * self.config.sample_rate)
-        recent: list[int] = []
+        recent = [int(v) for v in run.ticks[max(0, run.got - _REST_SAMPLES):run.got]]
         try:
             while budget > 0 and len(guard.received) == signals:
                 waiting = run.ci.in_stream.avail_samp_per_chan
@@ -1107,6 +1202,7 @@ class LiveRig:
             self._hand_over_in(run, check_limits=monitor)
             if run.trip is None:
                 run.ao, run.ao_buffered = ao, True  # from here on the stop zeroes AO0 through it
+                run.peak_command = float(np.max(np.abs(sent)))
                 ao.start()
                 run.clocked = True
                 run.ai.start()  # last: its sample clock starts everything
@@ -1178,6 +1274,7 @@ class LiveRig:
                         requested = guard.call(controller_output, controller, k, k / rate, float(angle[k]))
                     u = limit_command(requested, previous, limits)
                     limited += u != requested
+                    run.last_command = u  # before the write: an interrupted write may have gone out
                     ao.write(u, auto_start=False)
                     sent[end - 1] = previous = u
         except Interrupted as exc:
@@ -1234,7 +1331,9 @@ def first_move_check(rig: LiveRig, volts: float = 0.5, ramp: float = 0.25, hold:
     encoder's (``DaqConfig(encoder_sign=...)``: the link turns clockwise at +V but reads
     negative). The software cannot see which way the link turns, only what the encoder reads:
     watch the link during the + pulse (both reversed at once reads right and passes, but pushes
-    then read positive).
+    then read positive). Nor can it see the angle's scale: the message gives the degrees each pulse
+    turned by the encoder's count, for the operator to compare by eye with the link (a wrong
+    ``pulses_per_rev``, ``encoder_on`` or ``gear_ratio`` scales every soft limit and the speed trip).
     """
     if not isinstance(rig, LiveRig):
         raise TypeError(f"rig must be a LiveRig, got {type(rig).__name__}")
@@ -1261,18 +1360,25 @@ def first_move_check(rig: LiveRig, volts: float = 0.5, ramp: float = 0.25, hold:
     seen = (f"+{volts:g} V moved the angle {up:+d} counts ({up * deg:+.1f} deg), "
             f"-{volts:g} V {down:+d} counts ({down * deg:+.1f} deg)")
     fsr = f"FSR read {rec.fsr.min():.2f}..{rec.fsr.max():.2f} V (about 0 V when untouched)"
+    cfg = rig.config
+    scale = (f"Check by eye that the link really turned about {abs(up * deg):.0f} deg and then "
+             f"{abs(down * deg):.0f} deg back: if it turned much more or less, the angle scale is wrong "
+             f"(pulses_per_rev={cfg.pulses_per_rev}, encoder_on={cfg.encoder_on!r}"
+             f"{f', gear_ratio={cfg.gear_ratio:g}' if cfg.encoder_on == 'motor' else ''}; the package's "
+             f"gear_ratio is an estimate) and every soft limit and the speed trip are off by the same "
+             f"factor: close the rig and fix DaqConfig.")
     if passed:
         message = (f"OK: {seen}: +V reads positive, closed loop allowed. Check by eye that the link turned "
                    f"clockwise (seen from the front) at +{volts:g} V: if it turned counter-clockwise, the drive "
                    f"AND the encoder are both reversed; reverse the drive's polarity in the wiring and set "
-                   f"DaqConfig(encoder_sign={-sign}). {fsr}.")
+                   f"DaqConfig(encoder_sign={-sign}). {scale} {fsr}.")
     elif moved and up < 0 < down:
         message = (f"REVERSED: {seen}: +V reads negative, so feedback would push the link away from its target; "
                    f"closed loop stays refused. Run the check again and watch the link at +{volts:g} V. If it "
                    f"turns clockwise (seen from the front), the encoder reads backwards: close the rig and open it "
                    f"with DaqConfig(encoder_sign={-sign}) (in a notebook: plant_chooser(rig_config=...)). If it "
                    f"turns counter-clockwise, the drive's polarity is reversed: fix it in the wiring (the drive's "
-                   f"command input + and -), keep encoder_sign={sign}. {fsr}.")
+                   f"command input + and -), keep encoder_sign={sign}. {scale} {fsr}.")
     elif moved:
         message = (f"moved, but the same way for both signs: {seen}. Check that AO0 drives the command input "
                    f"(not an enable or a speed-limit input) and that the link is not resting on a stop. {fsr}.")

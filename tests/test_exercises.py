@@ -80,7 +80,7 @@ def test_lml_mistakes_are_named():
     const = -0.5 * n * math.log(2 * math.pi)
     cases = [(-LML, "negative log likelihood"), (fit + half, "constant"), (fit + 2 * half + const, "factor 1/2"),
              (2 * fit + half + const, "data-fit term"), (_by_hand(EX, noise=0.0)[2], "left out the noise"),
-             (LML + 1.0, "number is off")]
+             (LML + 0.5, "number is off")]
     for value, hint in cases:
         fb = exercises.check_log_marginal_likelihood(value)
         assert not fb and hint in fb.message, (value, fb.message)

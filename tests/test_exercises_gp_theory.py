@@ -84,9 +84,9 @@ def test_ard_order_sine_line_ignored_is_right(answer):
 @pytest.mark.parametrize("answer, hint", [
     (("x0", "x2", "x1"), "not how steep it is"),        # the line first: steepness taken for wiggle
     (("x1", "x0", "x2"), "longest first"),
-    (("x2", "x1", "x0"), "x1 comes last"),
-    (("x1", "x2", "x0"), "x1 comes last"),
-    (("x0", "x1", "x2"), "x1 comes last"),
+    (("x2", "x1", "x0"), "flat along an input"),
+    (("x1", "x2", "x0"), "flat along an input"),
+    (("x0", "x1", "x2"), "flat along an input"),
     (("x2", "x0"), "exactly once"),
     (("x2", "x2", "x1"), "exactly once"),
     ("longer", "exactly once"),
@@ -158,7 +158,7 @@ def test_far_from_data_precision_only():
     ((0.0, 0.0), "not certain"),
     ((0.0, math.sqrt(0.05)), "not certain"),
     ((1.1, SF), "nearest training value"),
-    ((0.02, SF), "prior mean is 0"),
+    ((0.02, SF), "has no standardization"),
     ((SF, 0.0), "swapped"),
     ((1.1, 1.5), "nearest training value"),
     ((0.5, 0.7), "k(x*, X) for x* = 50"),
@@ -201,3 +201,45 @@ def test_section_8_checkers_say_when_only_precision_is_off(name):
     fb = ex.check(off)
     assert not fb and "only precision is off" in fb.message
     assert ex.check(np.round(np.asarray(ex.solution(), dtype=float), 3)).correct or name == "posterior_cov"
+
+
+@pytest.mark.parametrize("answer", [(0.0, 1.5), (0.0, math.sqrt(1.55)), (0.0, 0.0), (0.02, SF), (1.1, SF),
+                                    (0.5, 0.7)])
+def test_far_from_data_feedback_names_the_slip_not_the_answer(answer):
+    message = exercises.check("far_from_data", answer).message
+    assert f"{SF:.4f}" not in message and "square root" not in message and "prior mean 0" not in message
+
+
+@pytest.mark.parametrize("order", [("x2", "x1", "x0"), ("x1", "x2", "x0"), ("x0", "x1", "x2")])
+def test_ard_feedback_does_not_say_where_x1_goes(order):
+    assert "comes last" not in exercises.check("ard_prediction", order).message
+
+
+@pytest.mark.parametrize("reading", [(5.0, 0.02), (2.0, 0.5), (0.3, 0.3)])
+def test_landscape_feedback_does_not_print_the_contour_ranges(reading):
+    message = exercises.check("landscape_reading", reading).message
+    lo, hi = gp_theory.LANDSCAPE_ACCEPT["length_scale"]
+    nlo, nhi = gp_theory.LANDSCAPE_ACCEPT["noise_variance"]
+    assert f"{lo:g} to {hi:g}" not in message and f"{nlo:g} to {nhi:g}" not in message
+
+
+def test_forget_distance_with_the_kernel_not_the_correlation_set_to_one_percent_is_named():
+    ex = exercises.posterior_exercise()
+    d = ex["length_scale"] * math.sqrt(2 * math.log(ex["signal_variance"] / 0.01))   # k = 0.01
+    fb = exercises.check("forget_distance", d)
+    assert not fb and "divide by sf2" in fb.message and "precision" not in fb.message
+
+
+def test_section_2_hyperparameters_are_named_in_8a_8b_8c():
+    ex = exercises.posterior_exercise()
+    ell, sf2, sn2 = 1.0, 1.0, 0.04        # section 2's numpy cell
+    k = lambda A, B: sf2 * np.exp(-0.5 * (A - B.T) ** 2 / ell ** 2)   # noqa: E731
+    Ky = k(ex["X"], ex["X"]) + sn2 * np.eye(5)
+    Ks = k(ex["Xq"], ex["X"])
+    mean = Ks @ np.linalg.solve(Ky, ex["y"])
+    cov = k(ex["Xq"], ex["Xq"]) - Ks @ np.linalg.solve(Ky, Ks.T)
+    lml = (-0.5 * ex["y"] @ np.linalg.solve(Ky, ex["y"]) - 0.5 * np.linalg.slogdet(Ky)[1]
+           - 2.5 * np.log(2 * np.pi))
+    for name, value in (("posterior_mean", mean), ("posterior_cov", cov), ("log_marginal_likelihood", lml)):
+        fb = exercises.check(name, value)
+        assert not fb and "section 2's hyperparameters" in fb.message, (name, fb.message)

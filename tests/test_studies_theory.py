@@ -48,6 +48,21 @@ def test_forgetting_table_shows_the_correlation_and_the_std_returning_to_the_pri
         theory.forgetting_table(gp, 2.3, [-1.0], 0.8)
 
 
+def test_far_from_data_gives_the_prior_far_away_and_adds_the_one_percent_distance():
+    from gprpend import exercises
+
+    ex = exercises.posterior_exercise()
+    out = theory.far_from_data(ex, 50.0, [0.4, 1.7])
+    assert out["mean"] == pytest.approx(0.0, abs=1e-9) and out["std"] == pytest.approx(np.sqrt(1.5))
+    d = 0.8 * np.sqrt(2 * np.log(100))
+    assert out["distances"] == pytest.approx([0.4, 1.7, d])
+    assert out["table"].column("correlation with x_last")[-1] == pytest.approx(0.01)
+    assert out["std_share"][0] < 0.8 < 0.99 < out["std_share"][-1] <= 1.0
+    assert not any(hasattr(v, "predict") for v in out.values())    # no fitted model left behind
+    with pytest.raises(ValueError, match="forget_correlation"):
+        theory.far_from_data(ex, 50.0, [0.4], forget_correlation=1.5)
+
+
 def test_ard_data_has_three_inputs_and_ignores_the_second():
     X, y = theory.ard_data(50, noise_std=0.0, seed=3)
     assert X.shape == (50, 3) and np.all(np.abs(X) <= 2)

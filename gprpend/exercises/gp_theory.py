@@ -60,6 +60,17 @@ def _kernel_slips(ex: dict) -> list[tuple[object, str]]:
              "In your kernel the length scale is not squared: divide (x - x')^2 by 2 l^2, not 2 l.")]
 
 
+SECTION2_HYPERPARAMETERS = {"length_scale": 1.0, "signal_variance": 1.0, "noise_variance": 0.04}
+"""Notebook 01's section 2 values (``ell``, ``sf2``, ``sn2``): the slip section 8 warns about is reusing them."""
+
+SECTION2_SLIP = ("Those are section 2's hyperparameters (ell, sf2, sn2 of its numpy cell): pass ex's "
+                 "length_scale, signal_variance and noise_variance to k and to the noise term.")
+
+
+def _section2_model(ex: dict):
+    return _model(ex, **SECTION2_HYPERPARAMETERS)
+
+
 def _vector_or_none(value, q: int):
     """``value`` as a float vector of ``q`` entries if it is one (shape (q,), (q, 1) or (1, q)), else None."""
     try:
@@ -88,6 +99,8 @@ def check_posterior_mean(mean, exercise: dict | None = None) -> Feedback:
         return Feedback(False, "The signal variance is missing: multiply every kernel entry by signal_variance.")
     if np.allclose(mean, 0.0):
         return Feedback(False, "All zeros is the prior mean; the posterior mean uses the data y.")
+    if close(mean, _section2_model(ex).predict(ex["Xq"])):
+        return Feedback(False, SECTION2_SLIP)
     for model, message in _kernel_slips(ex):
         if close(mean, model.predict(ex["Xq"])):
             return Feedback(False, message)
@@ -125,6 +138,8 @@ def check_posterior_cov(cov, exercise: dict | None = None) -> Feedback:
         return Feedback(False, "You left out the noise inside the inverse: it is [K(X, X) + sn2 I]^-1.")
     if close(cov, 2 * gp.kernel(ex["Xq"]) - reference):
         return Feedback(False, "Sign: the data term is subtracted from K(X*, X*), not added.")
+    if close(cov, _section2_model(ex).predict(ex["Xq"], return_cov=True)[1]):
+        return Feedback(False, SECTION2_SLIP)
     for model, message in _kernel_slips(ex):
         if close(cov, model.predict(ex["Xq"], return_cov=True)[1]):
             return Feedback(False, message)
@@ -155,7 +170,8 @@ def check_log_marginal_likelihood(value, exercise: dict | None = None) -> Feedba
                                              "(or -sum(log(diag(L))) with L the Cholesky factor)."),
              (2 * fit + half_logdet + const, "The data-fit term needs a factor 1/2: -1/2 y^T Ky^-1 y."),
              (_model(ex, noise_variance=1e-12).log_marginal_likelihood(),
-              "You left out the noise: use Ky = K(X, X) + sn2 I.")]
+              "You left out the noise: use Ky = K(X, X) + sn2 I."),
+             (_section2_model(ex).log_marginal_likelihood(), SECTION2_SLIP)]
     slips += [(model.log_marginal_likelihood(), message) for model, message in _kernel_slips(ex)]
     return _named_slip(value, reference, slips, "The number is off. Compute Ky = K + sn2 I, then "
                        "-0.5 * y @ solve(Ky, y) - 0.5 * log(det(Ky)) - n/2 * log(2 pi).")
@@ -296,9 +312,9 @@ def check_landscape_reading(reading) -> Feedback:
                                "the std squared.")
     parts = []
     if not ls_ok:
-        parts.append(f"your length scale {ls:g} is outside the solid white contour ({ls_lo:g} to {ls_hi:g})")
+        parts.append(f"your length scale {ls:g} is outside the solid white contour (read the x axis again)")
     if not nv_ok:
-        parts.append(f"your noise variance {nv:g} is outside it ({nv_lo:g} to {nv_hi:g})")
+        parts.append(f"your noise variance {nv:g} is outside it (read the y axis again)")
     return Feedback(False, "; ".join(parts).capitalize() + ". On a log axis the "
                            "tick halfway between 10^0 and 10^1 is about 3, not 5; read the centre of the "
                            "solid white contour.")
@@ -352,9 +368,9 @@ def check_ard_prediction(prediction) -> Feedback:
     if order == ARD_ORDER[::-1]:
         return Feedback(False, "That is the order longest first: the exercise asks for the shortest first.")
     if order[-1] != "x1":
-        return Feedback(False, "y ignores x1: a function that is flat along x1 is best described by a length "
-                               "scale as long as the optimizer allows, longer than that of any input y "
-                               "depends on. x1 comes last.")
+        return Feedback(False, "Think again about x1, which y ignores: along it the function never changes. "
+                               "How long a length scale describes a function that is flat along an input, "
+                               "compared with the inputs y depends on?")
     return Feedback(False, "A length scale is the distance over which the function turns into something new, "
                            "not how steep it is. The line 0.5 x0 is steep but never bends; the sine in x2 "
                            "bends every pi/2. Which of the two needs the shorter length scale?")
@@ -396,21 +412,22 @@ def check_far_from_data(far, exercise: dict | None = None) -> Feedback:
 
     std_slip = None
     if near(std, sf2):
-        std_slip = f"{std:g} is the signal variance sf2; the std is its square root."
+        std_slip = (f"{std:g} is the signal variance sf2, a variance: the exercise asks for a standard "
+                    "deviation.")
     elif near(std, math.sqrt(sf2 + sn2)):
         std_slip = ("That std includes the noise: sqrt(sf2 + sn2) is the spread of a new noisy measurement y*; "
                     "the exercise asks for the function value f*.")
     elif std <= 1.05 * math.sqrt(sn2):
-        std_slip = ("Far from the data the GP is not certain: nothing there constrains f, so its variance goes "
-                    "back up to the prior's, K(x*, x*) = sf2.")
+        std_slip = ("Far from the data the GP is not certain: nothing there constrains f. Write K(x*, X) for "
+                    "x* = 50 and see what the covariance equation leaves of K(x*, x*).")
     mean_slip = None
     if not mean_ok:
         if near(mean, float(np.mean(ex["y"]))):
-            mean_slip = ("This model's prior mean is 0 (no standardization); the mean of y is what a model that "
-                         "standardizes y (the library's default) falls back to.")
+            mean_slip = ("The mean of y is what a model that standardizes y (the library's default) falls back "
+                         "to; this model has no standardization: look at the mean equation far from the data.")
         elif any(near(mean, float(v)) for v in ex["y"]):
-            mean_slip = ("The mean does not carry the nearest training value on: K(x*, X) is about 0 there, so "
-                         "the data drop out and the mean returns to the prior mean.")
+            mean_slip = ("The mean does not carry the nearest training value on: write K(x*, X) for x* = 50 and "
+                         "see what is left of the mean equation.")
     slips = [s for s in (mean_slip, std_slip) if s]
     if slips:
         return Feedback(False, " ".join(slips))
@@ -458,6 +475,9 @@ def check_forget_distance(distance, exercise: dict | None = None) -> Feedback:
     slips = [(reference + last, f"That is the position x* = {last:g} + d; the exercise asks for the distance d "
                                 f"beyond the last training input."),
              (reference / ell, "That is the distance in length scales; give it in x's units (multiply by l)."),
+             (ell * math.sqrt(2.0 * math.log(ex["signal_variance"] / FORGET_CORRELATION)),
+              "You set the kernel k(x*, x) itself to 0.01; the exercise asks for the correlation "
+              "k(x*, x) / sf2 = exp(-d^2 / (2 l^2)) to be 0.01 (divide by sf2 first)."),
              (ell * math.sqrt(log100), "Your kernel is missing the 1/2: the correlation is exp(-d^2 / (2 l^2))."),
              (math.sqrt(2.0 * log100 * ell), "The length scale is not squared: the correlation is "
                                              "exp(-d^2 / (2 l^2)), not exp(-d^2 / (2 l))."),

@@ -115,6 +115,34 @@ def forgetting_table(gp, x_last: float, distances, length_scale: float):
                  rows, title=f"beyond the last training input x = {x_last:g}")
 
 
+def far_from_data(exercise: dict, x_star: float, distances, forget_correlation: float = 0.01) -> dict:
+    """Notebook 01's section 6 answers for an exercise's data, without leaving a fitted model behind.
+
+    ``exercise`` is a dict like :func:`gprpend.exercises.posterior_exercise`'s (one input, zero prior
+    mean, no standardization). Returns ``mean`` and ``std`` of f* at ``x_star``; ``distances``: the
+    given distances beyond the last training input (x's units) plus the one at which the kernel's
+    correlation falls to ``forget_correlation``, appended last; ``std_share``: the posterior std at
+    each as a share of the prior std; ``table``: :func:`forgetting_table`'s rows for them.
+    """
+    from gprpend.gp import GaussianProcess, SquaredExponential
+
+    x_star = checks.finite("x_star", x_star)
+    forget_correlation = checks.finite("forget_correlation", forget_correlation)
+    if not 0.0 < forget_correlation < 1.0:
+        raise ValueError(f"forget_correlation must be between 0 and 1, got {forget_correlation}")
+    ell, sf2 = float(exercise["length_scale"]), float(exercise["signal_variance"])
+    gp = GaussianProcess(kernel=SquaredExponential(ell, sf2), noise_variance=exercise["noise_variance"],
+                         normalize_x=False, normalize_y=False, optimize=False).fit(exercise["X"], exercise["y"])
+    mean, std = gp.predict(np.array([[x_star]]), return_std=True)
+    x_last = float(np.max(exercise["X"]))
+    d = checks.as_float_array("distances", distances, ndim=1, min_len=1)
+    d = np.append(d, ell * np.sqrt(2.0 * np.log(1.0 / forget_correlation)))
+    _, std_d = gp.predict((x_last + d)[:, None], return_std=True)
+    return {"mean": float(mean[0]), "std": float(std[0]), "prior_std": float(np.sqrt(sf2)),
+            "distances": d, "std_share": std_d / np.sqrt(sf2),
+            "table": forgetting_table(gp, x_last, d, ell)}
+
+
 def lml_landscape(gp, length_scales, noise_variances) -> np.ndarray:
     """Log marginal likelihood of a fitted one-input ``gp`` over a grid, shape (n_noise, n_length).
 

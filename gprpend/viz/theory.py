@@ -241,13 +241,13 @@ def cost_figure(cost: dict) -> "Figure":
     n = np.asarray(cost["sizes"], dtype=float)
     exact, sparse = np.asarray(cost["exact_s"]), np.asarray(cost["sparse_s"])
     fig, (ax,) = _figure(5.5, 3.8)
-    ax.loglog(n, exact, "o-", color=MEAN_COLOR, label=f"exact GP (slope {fitted_slope(n, exact):.1f})")
+    ax.loglog(n, exact, "o-", color=MEAN_COLOR, label=f"exact GP (slope {fitted_slope(n, exact):.2f})")
     ax.loglog(n, sparse, "s-", color=SAMPLE_COLOR,
-              label=f"sparse GP, m = {cost['n_inducing']} (slope {fitted_slope(n, sparse):.1f})")
+              label=f"sparse GP, m = {cost['n_inducing']} (slope {fitted_slope(n, sparse):.2f})")
     if "cubic_s" in cost:
         cubic = np.asarray(cost["cubic_s"])
         ax.loglog(n, cubic, "^--", color=MEAN_COLOR, alpha=0.6, ms=4,
-                  label=f"its Cholesky + inverse alone (slope {fitted_slope(n, cubic):.1f})")
+                  label=f"its Cholesky + inverse alone (slope {fitted_slope(n, cubic):.2f})")
     ax.loglog(n, exact[-1] * (n / n[-1]) ** 3, "k:", lw=1, label="n^3 reference")
     threads = cost.get("blas_threads", "default")
     ax.set(xlabel="training points n", ylabel="seconds per evaluation",

@@ -27,18 +27,24 @@ assert "at its upper bound" in _lines[2] and "bound" not in _lines[1] + _lines[3
 assert tuple(np.array(["x0", "x1", "x2"])[np.argsort(_ard)]) == _ex.ARD_ORDER
 assert _ex.check_ard_prediction(_ex.ARD_ORDER).correct
 
-# section 6: the exercise's answer is (0, sqrt(sf2)); the standardized model falls back to mean(y), sigma_f
-assert _ex.check_far_from_data((0.0, np.sqrt(ex["signal_variance"]))).correct
-assert np.allclose(mean_far, y.mean(), atol=1e-3)
-assert np.allclose(std_far, np.sqrt(gp_ml.kernel.signal_variance), rtol=1e-3)
+# section 6: the exercise's answer is (0, sqrt(sf2)); the standardized model falls back to mean(y), sigma_f:
+# within a few hundredths of the prior three length scales beyond the outermost training inputs, at it by +-14
+assert _ex.check_far_from_data((far_out["mean"], far_out["std"])).correct
+assert np.allclose(mean_far[2:], y.mean(), atol=1e-3)
+assert np.allclose(std_far[2:], np.sqrt(gp_ml.kernel.signal_variance), rtol=1e-3)
+assert np.all(np.abs(mean_far[:2] - y.mean()) < 0.05) and np.all(std_far[:2] / prior_std > 0.99)
 # section 6b: the table's last distance is the answer; "half a length scale: still leans on the data, two: the
 # correlation about 0.14 and the std nearly the prior's, three: about 1 %"; x* = 4 is about two length scales out
-assert _ex.check_forget_distance(dist[-1]).correct and abs(mean_50[0]) < 1e-6
-_, _std_d = gp_ex.predict((2.3 + dist)[:, None], return_std=True)
-_share = _std_d / np.sqrt(ex["signal_variance"])
+assert _ex.check_forget_distance(far_out["distances"][-1]).correct and abs(far_out["mean"]) < 1e-6
+_share = far_out["std_share"]
 assert _share[0] < 0.8 and _share[2] > 0.95 and _share[4] > 0.999
 assert abs(np.exp(-0.5 * 2.0 ** 2) - 0.14) < 0.01 and abs(1.7 / 0.8 - 2) < 0.2
-
+# no model fitted with section 6/8's numbers is left in the kernel (it would answer exercise 8)
+from gprpend.gp import GaussianProcess as _GP  # noqa: E402
+assert not [_v for _v in list(globals().values()) if isinstance(_v, _GP)
+            and np.allclose(np.atleast_1d(_v.kernel.length_scale), ex["length_scale"])]
+# section 7: the cost figure and the sparse fit use the same number of inducing points
+assert cost["n_inducing"] == sparse.n_inducing == 20
 # section 7's cost claims rest on wall-clock timings of the kernel's machine: tests never depend on
 # them (under load the shares and exponents move by tenths and more), so none is asserted here.
 # section 7: the bound is below the exact LML; sparse and exact predictions agree to well under the noise std

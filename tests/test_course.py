@@ -103,6 +103,13 @@ def test_flags_name_the_solved_copies_and_never_an_honest_submission(graded):
 def test_cells_graded_by_hand_are_marked_so_and_every_exercise_is_autograded(graded):
     _, _, table = graded
     autograded = {e.name for e in exercises.all_exercises()}
+    by_hand = set()
     for row in table.records():
-        expected = "auto" if row["exercise"] in autograded else "grade by hand"
-        assert row["graded"] == expected, row
+        if row["exercise"] in autograded:
+            assert row["graded"] == "auto", row
+        elif row["student"] == "solved":  # an answer written: it waits for the instructor
+            assert row["graded"] == "grade by hand" and row["points"] == 0, row
+            by_hand.add(row["exercise"])
+        else:  # left as released: nbgrader scores an unchanged answer 0 by itself
+            assert row["graded"] == "auto" and row["points"] == 0, row
+    assert by_hand, "no cell graded by hand was found (notebook 02 has one)"

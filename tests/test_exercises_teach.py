@@ -43,6 +43,8 @@ def test_windows_in_any_reasonable_form_are_accepted(answer):
     ([(a, b - 1) for a, b in WINDOWS], "inclusive"),
     ([(a + 1, b + 1) for a, b in WINDOWS], "1-based"),
     ([(3, 6), (7, 8), (9, 11), (15, 19)], "edges"),
+    ([(3, 8), (9, 11), (15, 19)], "dropped the sample at exactly 4.90 V"),
+    ([(2, 6), (7, 8), (9, 11), (15, 19)], "excluded the sample at exactly 4.95 V"),
     ([(2, 11), (15, 20)], "upper bound"),
     ([(2, 11), (15, 19)], "joined two runs"),
     ([6, 2, 4], "push lengths"),
@@ -102,11 +104,24 @@ def test_scaling_precision_only_is_said_so():
     ([F, F * SC["final_position"], F * V, V / F], "squeezed the time but not the size"),
     ([F, F * SC["final_position"], F * V, F * F * V], "twice"),
     ([F, F * SC["final_position"], F * V, -V], "velocity is negative"),
+    ([F, F * SC["final_position"], -F * V, -V], "sign of the velocity"),
     ([F, F * SC["final_position"], F * V, -50.0], "peak of its derivative"),
 ])
 def test_scaling_slips_are_named(answer, hint):
     fb = ex04.check_scaled_push(answer)
     assert not fb and hint in fb.message
+
+
+@pytest.mark.parametrize("fourth", [F * V, V / F, F * F * V, -V, -50.0])
+def test_a_wrong_fourth_number_does_not_give_the_right_one_away(fourth):
+    fb = ex04.check_scaled_push([F, F * SC["final_position"], F * V, fourth])
+    assert not fb
+    assert f"{V:g}" not in fb.message and "q'(t/f)" not in fb.message and "cancel" not in fb.message
+
+
+def test_the_placeholder_example_holds_no_right_window():
+    windows = {tuple(w) for w in ex04.solve_push_windows()}
+    assert not windows & {(0, 4), (12, 14)}
 
 
 @pytest.mark.parametrize("answer, hint", [(None, "No answer yet"), ([1, 2], "shape"), ("x", "numbers"),
@@ -148,6 +163,8 @@ def test_accumulation_rounded_and_precision_only():
     (ex04._accumulate(AC["query"], AC["windows"], hold=False), "holds still"),
     (ex04._accumulate(AC["query"], AC["windows"], offset=False), "continue from where"),
     (-ACC, "sign"),
+    ([0, 0, 0, -10, -20, -20, -20, -20, -5, -10, -10, -10], "earlier pushes' total"),
+    ([0, 0, 0, -10, -20, -20, -20, -20, -5, -10, -30, -30], "earlier pushes' total"),
     (ACC + 5, "numbers are off"),
 ])
 def test_accumulation_slips_are_named(answer, hint):

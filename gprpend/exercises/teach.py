@@ -15,8 +15,8 @@ follow by hand:
    squeezed without the size, the factor applied twice.
 3. ``accumulated_motion`` (step 5): from the GP query of figure 8 (zero while still, every push
    from zero) back to figure 7's accumulated position (:func:`accumulation_exercise`). The checker
-   names ``np.cumsum`` of the query, pushes that restart from zero, a position that drops back to
-   zero between pushes.
+   names ``np.cumsum`` of the query, pushes that restart from zero (the earlier pushes' total
+   forgotten), a position that drops back to zero between pushes.
 
 The reference answers come from :mod:`gprpend.teach` (``detect_pushes``, ``assemble_motion``),
 the worked solutions are plain numpy.
@@ -92,11 +92,11 @@ def check_push_windows(windows, exercise: dict | None = None) -> Feedback:
             try:
                 if np.all(np.asarray(flat, dtype=float) == reference[:, 1] - reference[:, 0]):
                     return Feedback(False, "Those are the push lengths. The exercise asks for the windows "
-                                           "themselves: a list of (start, stop) pairs, e.g. [(2, 5), ...].")
+                                           "themselves: a list of (start, stop) pairs, e.g. [(0, 4), ...].")
             except (TypeError, ValueError):
                 pass
         return Feedback(False, "my_windows should be a list of (start, stop) pairs of whole sample numbers, "
-                               f"e.g. [(2, 5), (9, 11)]; got {type(windows).__name__}.")
+                               f"e.g. [(0, 4), (12, 14)]; got {type(windows).__name__}.")
     reference = np.array([[w.start, w.stop] for w in detect_pushes(v, (low, high))])
     if _same(arr, reference):
         return Feedback(True, f"{len(reference)} pushes, of {', '.join(str(b - a) for a, b in reference)} "
@@ -108,6 +108,10 @@ def check_push_windows(windows, exercise: dict | None = None) -> Feedback:
         (reference + 1, "Those are 1-based sample numbers; Python (and the notebook) counts from 0."),
         (_runs((v > low) & (v < high)), "You left out the band's edges: a sample at exactly 4.90 V or "
                                         "4.95 V is inside the band (<=, not <)."),
+        (_runs((v > low) & (v <= high)), "You dropped the sample at exactly 4.90 V: the lower edge is inside "
+                                         "the band too (4.90 <= V, not 4.90 < V)."),
+        (_runs((v >= low) & (v < high)), "You excluded the sample at exactly 4.95 V: the upper edge is inside "
+                                         "the band too (V <= 4.95, not V < 4.95), so it does not split a push."),
         (_runs(v >= low), "The upper bound is missing: a sample above 4.95 V is the sensor overshooting "
                           "while it settles after a release, not a push."),
     ]
@@ -189,13 +193,15 @@ def check_scaled_push(scaled, exercise: dict | None = None) -> Feedback:
     slips = [
         (_scaled(ex, 1 / f), "Your factor is upside down: it is (length of push) / (length of push data), "
                              "so a shorter push gives a factor below 1."),
-        (_scaled(ex, f, speed=1.0), "Your third number is the push data's peak, unscaled: that is the "
-                                    "position's real slope (the fourth number), not the thesis's velocity. "
-                                    "The thesis multiplies the velocity curve by the factor too."),
+        (_scaled(ex, f, speed=1.0), "Your third number is the push data's peak velocity, unscaled. The "
+                                    "thesis multiplies the velocity curve by the factor too, like the "
+                                    "position."),
         (_scaled(ex, f, position=1.0), "Your final position is the push data's: squeezing in time alone keeps "
                                        "the end position. The thesis also multiplies the position by the factor."),
         (_scaled(ex, f, position=1.0, speed=1.0), "Only the factor is scaled: the thesis multiplies the "
                                                   "position and the velocity by it too."),
+        (reference[:3] * [1, 1, -1], "Mind the sign of the velocity: the push turns the link counter-"
+                                     "clockwise, so its velocity is negative, like its position."),
         (np.abs(reference[:3]), "Mind the sign: the push data is negative (a push turns the link counter-"
                                 "clockwise, which the encoder reads as negative), and scaling by a positive "
                                 "factor keeps it."),
@@ -215,10 +221,10 @@ def _check_true_speed(arr, reference, ex: dict, f: float) -> Feedback:
     """Exercise 2 when the thesis's three numbers are right and the fourth (the real slope) is not."""
     v = ex["peak_speed"]
     slips = [
-        (f * v, "Your fourth number is the thesis's velocity again. Differentiate the scaled position "
-                "instead: f q(t/f) has the derivative q'(t/f), since the chain rule's 1/f cancels the f."),
-        (v / f, "You squeezed the time but not the size. The thesis's position is also multiplied by f, so "
-                "its slope is (f dq) / (f dt): the factor cancels."),
+        (f * v, "Your fourth number is the thesis's velocity again (your third number). The fourth asks "
+                "for the slope of the scaled *position* curve: differentiate f q(t/f) with the chain rule."),
+        (v / f, "You squeezed the time but not the size: the thesis's position is also multiplied by f. "
+                "Differentiate f q(t/f), both factors included."),
         (f * f * v, "You multiplied by the factor twice. Write the scaled position as f q(t/f) and "
                     "differentiate it with the chain rule."),
         (-v, "Mind the sign: the push turns the link counter-clockwise, so its velocity is negative."),
@@ -294,6 +300,10 @@ def check_accumulated_motion(accumulated, exercise: dict | None = None) -> Feedb
     for target, message in slips:
         if close(arr, target):
             return Feedback(False, message)
+    if any(close(arr[b - 1], query[b - 1]) for _, b in windows[1:]):
+        return Feedback(False, "A later push ends at its own query value, as if it started from zero: add "
+                               "the earlier pushes' total to every sample of it (the query restarts from "
+                               "zero, the accumulated position does not).")
     return nearly_or(arr, reference, "The numbers are off. Walk along the samples: before the first push 0; "
                                       "inside a push, the total of the earlier pushes plus the query; between "
                                       "pushes, hold the last value.")

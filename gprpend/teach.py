@@ -603,9 +603,9 @@ def infer(session: TeachingSession, template: Motion, model, pipeline: Pipeline 
     windows = tuple(detect_pushes(filtered, pipeline.band, pipeline.min_samples))
     if not windows:
         raise NoPushError(
-            f"no push detected: the filtered force sensor never stayed within {pipeline.band[0]:.2f}-"
-            f"{pipeline.band[1]:.2f} V for {pipeline.min_samples} sample(s) (its range was "
-            f"{filtered.min():.3f}-{filtered.max():.3f} V); nothing to play back")
+            f"no push detected: the filtered force sensor never stayed within {pipeline.band[0]:.2f} to "
+            f"{pipeline.band[1]:.2f} V for {pipeline.min_samples} sample(s) (it read from "
+            f"{filtered.min():.3f} V to {filtered.max():.3f} V); nothing to play back")
     desired = encoder_motion(session.t, session.angle, fs, pipeline.motion_cutoff)
     notes = []
     if session.nan_filled != (0, 0):

@@ -30,6 +30,14 @@ def test_breakaway_volts_is_the_friction_over_the_torque_per_volt():
     assert 0.3 < v < 0.5
 
 
+def test_start_volts_add_gravity_to_the_breakaway_either_side():
+    assert study.start_volts(0.0) == pytest.approx(study.breakaway_volts())
+    assert study.start_volts(-1.0) == pytest.approx(study.start_volts(1.0))
+    assert study.start_volts(-math.pi / 2) > study.start_volts(-1.0) > study.breakaway_volts()
+    with pytest.raises(ValueError, match="angle"):
+        study.start_volts(float("nan"))
+
+
 def test_per_push_rows_add_up_to_the_session(outcome):
     out, template = outcome
     table = study.per_push(out, template)
@@ -41,6 +49,9 @@ def test_per_push_rows_add_up_to_the_session(outcome):
     assert total == pytest.approx(math.degrees(out.desired.q[-1] - out.desired.q[out.windows[0].start]), abs=0.5)
     assert abs(rows[2]["achieved (deg)"]) < 2.0  # the short third push does not move the link
     assert rows[2]["GP's peak |V|"] < study.breakaway_volts() + 0.02
+    # the short third push's volts stay below what the link needs to start where the playback left it
+    assert rows[2]["GP's peak |V|"] < rows[2]["needed to start (V)"]
+    assert rows[0]["needed to start (V)"] == pytest.approx(study.breakaway_volts())  # push 1 from hanging
     with pytest.raises(ValueError, match="played back"):
         study.per_push(teach.infer(out.session, template, _model(out)), template)
 

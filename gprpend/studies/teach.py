@@ -155,6 +155,19 @@ def breakaway_volts(params=None) -> float:
     return float(p.gear_static_friction / per_volt)
 
 
+def start_volts(angle: float, params=None) -> float:
+    """The command (V) that starts a resting link at ``angle`` (rad) turning further from hanging:
+    the gear's breakaway (:func:`breakaway_volts`) plus the volts that balance gravity there,
+    ``link_mass g link_com |sin angle|`` over the same torque per volt (twin's defaults when
+    ``params`` is None). Gravity pulls a pushed-up link back towards 0, so a push needs more."""
+    from gprpend.plants.twin_params import TwinParameters
+
+    p = TwinParameters() if params is None else params
+    per_volt = p.drive_current_gain * p.torque_constant * p.gear_ratio * p.gear_efficiency
+    gravity = p.link_mass * p.gravity * p.link_com * abs(np.sin(finite("angle", angle)))
+    return breakaway_volts(p) + float(gravity / per_volt)
+
+
 def template_rate(template) -> float:
     """The push data's mean rate, rad/s (negative: counter-clockwise): final position / duration."""
     return float(template.q[-1] / template.duration)
@@ -165,13 +178,15 @@ def link_rates(outcome) -> list[float]:
     return [float(np.mean(outcome.desired.qd[w.start:w.stop])) for w in outcome.windows]
 
 
-def per_push(outcome, template) -> Table:
+def per_push(outcome, template, params=None) -> Table:
     """One row per push of a played-back :class:`~gprpend.teach.TeachOutcome`.
 
     Columns: the push's length (samples), its scale factor (length / ``template`` length), the
     link's mean rate while pushed (deg/s, from the encoder), how far the desired, predicted and
-    achieved positions moved from the push's start to the next push's start (deg), and the GP's
-    largest |volts| inside the push.
+    achieved positions moved from the push's start to the next push's start (deg), the GP's
+    largest |volts| inside the push, and the volts the link needs to start moving on where the
+    playback had it at the push's start (:func:`start_volts`, on ``params``, the twin's defaults
+    when None).
     """
     if outcome.achieved is None:
         raise ValueError("outcome has not been played back: use teach.run_session or teach.play_back")
@@ -182,9 +197,11 @@ def per_push(outcome, template) -> Table:
         move = [DEG * float(getattr(outcome, role).q[end] - getattr(outcome, role).q[w.start])
                 for role in ("desired", "predicted", "achieved")]
         rows.append((i + 1, w.length, w.length / len(template), DEG * link_rates(outcome)[i],
-                     *move, float(np.max(np.abs(outcome.volts[w.start:w.stop])))))
+                     *move, float(np.max(np.abs(outcome.volts[w.start:w.stop]))),
+                     start_volts(float(outcome.achieved.q[w.start]), params)))
     return Table(("push", "samples", "scale factor", "link's mean rate (deg/s)", "desired (deg)",
-                  "predicted (deg)", "achieved (deg)", "GP's peak |V|"), rows, digits=3)
+                  "predicted (deg)", "achieved (deg)", "GP's peak |V|", "needed to start (V)"), rows,
+                 digits=3)
 
 
 PERCENT_DEFINITIONS = {
@@ -216,16 +233,16 @@ def percent_definitions(outcome) -> Table:
 _VISCOUS_ONLY = {"gear_static_friction": 0.0, "gear_coulomb_friction": 0.0, "gear_viscous_friction": 0.3}
 
 SENSITIVITY = (
-    ("twin defaults, hand at -86 deg/s (the notebook's session)", {}),
+    ("twin defaults, hand at -86 deg/s", {}),
     ("hand at -74 deg/s (-1.3 rad/s)", {"rate": -1.3}),
     ("hand at -97 deg/s (-1.7 rad/s)", {"rate": -1.7}),
     ("physical scaling (package's choice)", {"pipeline": teach.THESIS_PHYSICAL}),
     ("three long pushes, 1.2 s each", {"pushes": ((0.5, 1.2), (2.2, 1.2), (3.9, 1.2))}),
-    ("gear breakaway = sliding friction (0.35 N m)", {"params": {"gear_static_friction": 0.35}}),
+    ("breakaway = sliding friction (0.35 N m)", {"params": {"gear_static_friction": 0.35}}),
     ("viscous friction x2", {"params": {"gear_viscous_friction": 0.04}}),
     ("link mass / 2", {"params": {"link_mass": 0.06}}),
     ("teaching GP on 400 points, not 200", {"calibration": {"max_points": 400}}),
-    ("no breakaway or sliding friction (viscous 0.3 N m s/rad)", {"params": _VISCOUS_ONLY}),
+    ("no dry friction (viscous 0.3 N m s/rad)", {"params": _VISCOUS_ONLY}),
     ("the same, physical scaling", {"params": _VISCOUS_ONLY, "pipeline": teach.THESIS_PHYSICAL}),
 )
 """The variants :func:`table1_sensitivity` measures: (label, changes). Changes: ``rate`` (the hand's
@@ -243,9 +260,10 @@ def table1_sensitivity(seed=0, variants=SENSITIVITY) -> Table:
     notebook's session (the defaults row *is* the notebook's session). When a row changes the twin,
     its training speeds change too; the hand then pushes at :data:`PUSH_RATE` times (the row's
     push-data rate / the default push-data rate), so the link keeps the push data's pace as the
-    thesis assumes, and only the rig differs. Columns: the variant, the push data's mean rate, the
-    hand's rate and the link's mean rate inside the pushes (deg/s, negative: counter-clockwise),
-    the three percent errors, the final desired and achieved positions (deg).
+    thesis assumes, and only the rig differs (the hand's rate is in the labels of the rows that
+    change it). Columns: the variant, the push data's mean rate and the link's mean rate inside the
+    pushes (deg/s, negative: counter-clockwise), the three percent errors, the final desired and
+    achieved positions (deg).
     """
     import copy
     import dataclasses
@@ -270,10 +288,10 @@ def table1_sensitivity(seed=0, variants=SENSITIVITY) -> Table:
         session = scripted_session(twin, change.get("pushes", FIGURE4_PUSHES), rate=rate)
         out = teach.run_session(session, template, cal.model, twin, change.get("pipeline", teach.THESIS))
         link = float(np.mean(link_rates(out)))
-        rows.append((label, DEG * rate_0, DEG * rate, DEG * link, *map(float, out.table.percent),
+        rows.append((label, DEG * rate_0, DEG * link, *map(float, out.table.percent),
                      DEG * float(out.desired.q[-1]), DEG * float(out.achieved.q[len(out.achieved) - 1])))
-    rows.append(("the thesis (its rig, its definition)", "", "", "", *THESIS_TABLE1["percent"], "", ""))
-    return Table(("variant", "push data's rate (deg/s)", "hand's rate (deg/s)", "link's rate in pushes (deg/s)",
+    rows.append(("the thesis (its rig, its definition)", "", "", *THESIS_TABLE1["percent"], "", ""))
+    return Table(("variant", "push data's rate (deg/s)", "link's rate in pushes (deg/s)",
                   "desired vs achieved (%)", "desired vs predicted (%)", "predicted vs achieved (%)",
                   "final desired (deg)", "final achieved (deg)"), rows,
                  title="Table 1 (thesis pipeline): what moves each column", digits=3)

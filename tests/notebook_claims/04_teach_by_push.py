@@ -47,7 +47,7 @@ assert round(slow["desired vs achieved (%)"], 1) == 26.2 and round(quick["desire
 # "no change to the twin brings predicted vs achieved below 25 %: 25.8-32.3 % ..., and 29.9 %"
 twin_rows = [sens[k] for k in sens if k.startswith(("gear breakaway", "viscous friction", "link mass"))]
 assert len(twin_rows) == 3 and all(25.7 < r["predicted vs achieved (%)"] < 32.4 for r in twin_rows), twin_rows
-dry_free = sens["no breakaway or sliding friction (viscous 0.3 N m s/rad)"]
+dry_free = sens["no dry friction (viscous 0.3 N m s/rad)"]
 assert round(dry_free["predicted vs achieved (%)"], 1) == 29.9
 assert abs(dry_free["final desired (deg)"] + 80) < 3  # "it sinks back ... ends at -80 deg"
 # the physical-scaling row is the notebook's session (it matches the pipelines table)

@@ -32,6 +32,19 @@ assert abs(per[2]["achieved (deg)"]) < 2 and abs(per[0]["achieved (deg)"]) < 0.6
 volts = [r["GP's peak |V|"] for r in per]
 assert 0.39 < min(volts) and max(volts) < 0.5 and abs(breakaway - 0.40) < 0.01, volts
 assert abs(per[2]["scale factor"] - 0.30) < 0.03
+# "starts ... at about -61 deg ... starting there needs about 0.50 V, more than the GP's 0.41 V"
+assert abs(DEG * thesis.achieved.q[thesis.windows[2].start] + 61) < 3
+assert abs(per[2]["needed to start (V)"] - 0.50) < 0.02 and per[2]["GP's peak |V|"] < per[2]["needed to start (V)"]
+assert per[1]["GP's peak |V|"] > per[1]["needed to start (V)"]  # push 2 does move
+
+# cell 5: the first rise at about a hand's pace, the later periods much faster
+assert DEG * np.abs(cal.motion.qd).max() > 2 * DEG * np.abs(template.qd).max()
+# figure 4's tail: "falls fast to about 3 V and then settles slowly ... well below the band"; none above it
+for w in windows:
+    assert 2.9 < filtered[w.stop + 50] < 3.5 and 2.4 < filtered[w.stop + 250] < filtered[w.stop + 50]
+assert not np.any(filtered > teach.BAND[1])
+# cell 20: the two scalings' final positions differ by one sample's worth (0.1 deg)
+assert 0.05 < DEG * abs(half["thesis"].q[-1] - half["physical"].q[-1]) < 0.15
 
 # the sensitivity study's bullets
 sens = {r["variant"]: r for r in study.table1_sensitivity().records()}
@@ -45,7 +58,7 @@ assert [round(r["desired vs predicted (%)"], 1) for r in (base, slow, quick)] ==
 assert all(abs(r["predicted vs achieved (%)"] - base["predicted vs achieved (%)"]) < 0.05 for r in (slow, quick))
 assert round(slow["desired vs achieved (%)"], 1) == 26.2 and round(quick["desired vs achieved (%)"], 1) == 32.5
 # "no change to the twin brings predicted vs achieved below 25 %: 25.8-32.3 % ..., and 29.9 %"
-twin_rows = [sens[k] for k in sens if k.startswith(("gear breakaway", "viscous friction", "link mass"))]
+twin_rows = [sens[k] for k in sens if k.startswith(("breakaway =", "viscous friction", "link mass"))]
 assert len(twin_rows) == 3 and all(25.7 < r["predicted vs achieved (%)"] < 32.4 for r in twin_rows), twin_rows
 dry_free = sens["no dry friction (viscous 0.3 N m s/rad)"]
 assert round(dry_free["predicted vs achieved (%)"], 1) == 29.9
@@ -93,3 +106,13 @@ assert "The band fits this sensor" in study.fsr_check(one_push, FSR_BAND)
 w3 = windows[2]
 assert 30 < DEG * np.abs(built.accumulated.qd[w3.start:w3.stop]).max() < 50
 assert abs(DEG * np.abs(template.qd).max() - 141) < 5
+
+# notebook 05's session: "ends 3 deg further on", "36.1 deg RMS against 22.7", "-96 instead of -124",
+# "with the PD loop both ... within half a degree RMS"
+again = {o.pipeline.name: o for o in again}
+ends = DEG * (session_05.angle[-1] - session_05.angle[0]), DEG * (session.angle[-1] - session.angle[0])
+assert 2 < ends[1] - ends[0] < 4, ends
+absolute = "kinesthetic, absolute"
+assert round(again[absolute].table.rms[0], 1) == 36.1 and round(here[absolute].table.rms[0], 1) == 22.7
+assert abs(DEG * again[absolute].achieved.q[-1] + 96) < 1 and abs(DEG * here[absolute].achieved.q[-1] + 124) < 1
+assert again["kinesthetic + PD"].table.rms[0] < 0.5 and here["kinesthetic + PD"].table.rms[0] < 0.5

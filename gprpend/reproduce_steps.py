@@ -123,11 +123,13 @@ def teach_by_push(ctx) -> None:
     ctx.figure("figure12", viz.figure12(thesis),
                "Figure 12: desired (encoder while teaching), predicted (from the force sensor) and achieved "
                "(encoder during playback) positions, thesis pipeline. The achieved motion undershoots and "
-               "does not move in the short third push: its volts stay at the gear's breakaway.")
+               "does not move in the short third push: its volts stay below the breakaway plus the gravity "
+               "torque where the link then is.")
     ctx.figure("figure13", viz.figure13(thesis), "Figure 13: the velocities of figure 12.")
     ctx.table("table1_per_push", study.per_push(thesis, template),
-              "Per push, thesis pipeline: scale factor, the link's rate, how far each position moved, and "
-              "the GP's peak volts (the twin's breakaway is about 0.40 V).")
+              "Per push, thesis pipeline: scale factor, the link's rate, how far each position moved, the "
+              "GP's peak volts, and the volts the link needs to start there (the twin's 0.40 V breakaway "
+              "plus gravity).")
     ctx.table("table1_sensitivity", study.table1_sensitivity(seed=ctx.seed),
               "What moves each column of Table 1 (thesis pipeline): the link's pace in the pushes moves "
               "desired vs predicted (and desired vs achieved); the scaling and the teaching GP's fit move "

@@ -23,8 +23,20 @@ def test_the_worked_solution_is_the_library_quintic():
 def test_right_and_rounded_answers_pass():
     assert ex.check_quintic_coefficients(REFERENCE)
     assert ex.check_quintic_coefficients(REFERENCE.reshape(6, 1))
-    rounded = ex.check_quintic_coefficients(np.round(REFERENCE, 3))
+    rounded = ex.check_quintic_coefficients(np.round(REFERENCE, 4))
     assert rounded and "three significant digits" in rounded.message
+
+
+@pytest.mark.parametrize("answer", [
+    np.round(REFERENCE, 3),                            # its move misses the quintic's by 0.1 rad
+    REFERENCE * np.array([1, 1, 1, 1, 1, 0.0735 / 0.07757]),  # c5 5 % off: the move ends near 2.15 rad
+])
+def test_coefficients_close_in_size_but_far_in_motion_are_refused(answer):
+    """The relative tolerance is against the largest coefficient; the small c5 is multiplied by t_f^5,
+    so the checker also measures the move itself."""
+    verdict = ex.check_quintic_coefficients(answer)
+    assert not verdict and "rounded too much" in verdict.message, verdict.message
+    assert ex.move_miss(answer, REFERENCE, 3.0) > ex.MOVE_TOLERANCE
 
 
 def test_precision_only_is_said_so():
@@ -62,20 +74,29 @@ def test_bad_coefficients_are_refused_kindly(answer, message):
 @pytest.mark.parametrize("answer", [("qdd",), "qdd", ["qdd"]])
 def test_acceleration_alone_passes(answer):
     verdict = ex.check_feature_choice(answer)
-    assert verdict and "m L^2 q''" in verdict.message
+    assert verdict and "why" in verdict.message
 
 
 @pytest.mark.parametrize("answer, message", [
-    (("q", "qd"), "Velocity is the input"), (("q", "qd", "qdd"), "Velocity is the input"),
-    (("qd", "qdd"), "Velocity is the input"), (("qd",), "Velocity is the input"),
-    (("q",), "Position alone works only for the mirror"),
-    (("q", "qdd"), "position is one input too many"), (("qdd", "q"), "position is one input too many"),
+    (("q", "qd"), "condition (2), each of your inputs"), (("q", "qd", "qdd"), "condition (2), each of your"),
+    (("qd", "qdd"), "condition (2), each of your inputs"), (("qd",), "condition (2), each of your inputs"),
+    (("q",), "condition (1)"),
+    (("q", "qdd"), "condition (2) for your inputs together"), (("qdd", "q"), "condition (2) for your inputs"),
     (None, "No answer yet"), ((), "empty"), (("x",), "Unknown input"), (3, "tuple of names"),
     (("q", "q"), "once"), (("position",), "Unknown input"),
 ])
 def test_wrong_feature_choices_are_explained(answer, message):
     verdict = ex.check_feature_choice(answer)
     assert not verdict and message in verdict.message, verdict.message
+
+
+@pytest.mark.parametrize("answer", [("q",), ("q", "qd"), ("qd",), ("q", "qdd"), ("qd", "qdd"), ("q", "qd", "qdd")])
+def test_wrong_feature_choices_do_not_give_the_answer_or_the_why_away(answer):
+    """After one wrong try the message names the condition that fails, never which input to drop or add,
+    nor the torque law that the why cell (graded by hand) should argue from."""
+    message = ex.check_feature_choice(answer).message
+    for spoiler in ("Drop", "qdd", "acceleration", "q''", "velocity", "position"):
+        assert spoiler not in message, (answer, message)
 
 
 def test_registered_with_points_and_a_slip_that_loses_them():

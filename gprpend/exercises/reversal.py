@@ -12,7 +12,9 @@
    acceleration; velocity takes every reverse query out of the data (the training velocities are
    >= 0); and position, paired with acceleration, does too: along the training each position came
    with one acceleration, and the half and shorter moves pair positions with accelerations of the
-   other sign. The feedback names each of these and points at the comparison the notebook prints next.
+   other sign. The feedback says only which condition of the exercise a wrong choice fails, (1) the
+   inputs pin down each query's torque or (2) the queries stay inside the training data, never why:
+   the reasons are the why cell's rubric.
 
    Its "why" is a manually graded markdown cell (``feature_choice_why``, 1 point). Rubric: the point
    for an argument that names both reasons, (i) the torque depends on the acceleration only, and (ii)
@@ -53,6 +55,19 @@ def _solve(ex: dict, velocity_factors=(3, 4, 5), acceleration_factors=(6, 12, 20
     return np.concatenate([[c0, c1, c2], c345])
 
 
+MOVE_TOLERANCE = 0.02
+"""rad: the largest position error over 0 <= t <= t_f that exercise 1 accepts (the coefficients'
+relative tolerance alone would let the small c5 be 5 % off, and that move ends 1 rad short)."""
+
+
+def move_miss(coeffs, reference, duration: float) -> float:
+    """Largest |q(t) - q_reference(t)| (rad) over ``0 <= t <= duration`` s for two coefficient vectors
+    (ascending powers)."""
+    t = np.linspace(0.0, duration, 301)
+    poly = np.polynomial.polynomial
+    return float(np.max(np.abs(poly.polyval(t, coeffs) - poly.polyval(t, reference))))
+
+
 def check_quintic_coefficients(coeffs, exercise: dict | None = None) -> Feedback:
     """Exercise 1: ``c = [c0, c1, c2, c3, c4, c5]`` of ``q(t) = c0 + c1 t + ... + c5 t^5`` for the move."""
     from gprpend.motion import quintic_coefficients
@@ -65,22 +80,28 @@ def check_quintic_coefficients(coeffs, exercise: dict | None = None) -> Feedback
     verdict = right(coeffs, reference, "q(t) = c3 t^3 + c4 t^4 + c5 t^5: the three conditions at t = 0 give "
                                        "c0 = c1 = c2 = 0, the three at t = t_f the 3 x 3 system.")
     if verdict is not None:
-        return verdict
+        miss = move_miss(coeffs, reference, ex["duration"])
+        if miss <= MOVE_TOLERANCE:
+            return verdict
+        return Feedback(False, f"Close, but rounded too much: your move is {miss:.2f} rad from the quintic's "
+                               f"(within {MOVE_TOLERANCE:g} rad is accepted). At t_f = {ex['duration']:g} s, "
+                               "c5 is multiplied by t_f^5, so a small rounding of it moves the end a lot: "
+                               "keep four or more significant digits.")
     if close(coeffs[::-1], reference):
         return Feedback(False, "Right numbers, reversed order: the thesis names them a..e from t^5 down, but "
                                "coeffs starts with the constant term, [c0, c1, c2, c3, c4, c5] (the t^5 "
                                "coefficient last).")
     if close(coeffs, _solve(ex, velocity_factors=(5, 4, 3), acceleration_factors=(20, 12, 6))):
         return Feedback(False, "The factors from differentiating run the wrong way: the thesis writes them "
-                               "from t^5 down (5 a t^4 + 4 b t^3 + 3 c t^2), but in columns [c3, c4, c5] the "
-                               "rows are [3 t_f^2, 4 t_f^3, 5 t_f^4] and [6 t_f, 12 t_f^2, 20 t_f^3].")
+                               "from t^5 down (5 a t^4 + 4 b t^3 + 3 c t^2), but your columns are [c3, c4, c5], "
+                               "from t^3 up.")
     for factors, which in ((((1, 1, 1), (1, 1, 1)), "The velocity and acceleration rows lost their"),
                            (((1, 1, 1), (6, 12, 20)), "The velocity row lost its"),
                            (((3, 4, 5), (1, 1, 1)), "The acceleration row lost its")):
         if close(coeffs, _solve(ex, *factors, least_squares=True)):
             return Feedback(False, f"{which} factors from differentiating (numpy's solve calls that matrix "
-                                   "singular, and a least-squares solve hides it): q'(t_f) = 3 c3 t_f^2 + 4 c4 "
-                                   "t_f^3 + 5 c5 t_f^4 and q''(t_f) = 6 c3 t_f + 12 c4 t_f^2 + 20 c5 t_f^3.")
+                                   "singular, and a least-squares solve hides it): differentiating t^n brings "
+                                   "down a factor n.")
     reverse = quintic_coefficients(ex["q1"], ex["q0"], ex["duration"])
     if close(coeffs, reverse):
         return Feedback(False, "That is the reverse move, from pi back to 0: the training move starts at "
@@ -92,12 +113,11 @@ def check_quintic_coefficients(coeffs, exercise: dict | None = None) -> Feedback
         return Feedback(False, "Those are the coefficients for t_f = 1 s: the thesis's move takes t_f = "
                                f"{ex['duration']:g} s, so put t_f = {ex['duration']:g} in the three end rows.")
     if np.allclose(coeffs[:3], 0.0) and not np.allclose(coeffs, 0.0):
-        hint = ("c0 = c1 = c2 = 0 is right (the conditions at t = 0). Check the 3 x 3 system at t = t_f: rows "
-                "[t_f^3, t_f^4, t_f^5], [3 t_f^2, 4 t_f^3, 5 t_f^4], [6 t_f, 12 t_f^2, 20 t_f^3], right-hand "
-                "side [pi, 0, 0].")
+        hint = ("c0 = c1 = c2 = 0 is right (the conditions at t = 0). Check the 3 x 3 system at t = t_f: "
+                "one row per condition (position, velocity, acceleration), and its right-hand side.")
     else:
-        hint = ("Start at t = 0: q(0) = c0, q'(0) = c1, q''(0) = 2 c2, so c0 = c1 = c2 = 0 here. Then solve "
-                "the 3 x 3 system at t = t_f for c3, c4, c5.")
+        hint = ("Start at t = 0: which coefficients do q(0), q'(0) and q''(0) give? Then solve the 3 x 3 "
+                "system at t = t_f for c3, c4, c5.")
     precision = nearly(coeffs, reference)  # a Feedback that is False, so not `nearly(...) or ...`
     return precision if precision is not None else Feedback(False, "The numbers are off. " + hint)
 
@@ -136,37 +156,24 @@ def _feature_tuple(value) -> tuple[tuple | None, Feedback | None]:
 
 
 def check_feature_choice(features) -> Feedback:
-    """Exercise 2: GP inputs for the moves that are not the mirror image of the training move."""
+    """Exercise 2: GP inputs for the moves that are not the mirror image of the training move.
+
+    The feedback names which condition of the exercise a wrong choice fails, not the reasons: those
+    are the rubric of the why cell, graded by hand."""
     features, problem = _feature_tuple(features)
     if problem is not None:
         return problem
     if "qd" in features:
-        return Feedback(False, "Velocity is the input that pushes every reverse query out of the data: the "
-                               "training velocities are >= 0, the reverse move's are <= 0. In the comparison "
-                               "below, every setup with velocity has a 'distance' of 2 or more length scales "
-                               "on the reverse queries (the GP extrapolates), misses the mirror move by more "
-                               "than a radian, and tracks the other queries worse than acceleration alone. "
-                               "Drop \"qd\".")
+        return Feedback(False, "Not this choice: check condition (2), each of your inputs on the three "
+                               "queries against the training ranges in the table above the exercise.")
     if features == ("q",):
-        return Feedback(False, "Position alone works only for the mirror move, thanks to the quintic's "
-                               "symmetry (section 3): a slower or shorter move needs a different torque at "
-                               "the same position. Its envelope stays narrow, yet its RMS error is radians "
-                               "on every other query in the comparison below. The torque law T = m L^2 q'' "
-                               "names the input that carries the information.")
+        return Feedback(False, "Not this choice: check condition (1), whether your inputs pin down the torque "
+                               "each query needs (the symmetry figure of section 3).")
     if features == ("q", "qdd"):
-        return Feedback(False, "Acceleration is the input the torque law T = m L^2 q'' needs, but position "
-                               "is one input too many. Along the training move each position came with one "
-                               "acceleration: positive below pi/2, negative above. The half move brakes "
-                               "(negative acceleration) between pi/4 and pi/2, and the shorter move brakes "
-                               "(positive) between pi/2 and 3 pi/4: pairs of position and acceleration the "
-                               "training never had (the symmetry figure shows it as torque against "
-                               "position). In the comparison below the std of (q, qdd) on those queries "
-                               "climbs towards the prior's (std/prior), and it tracks worse than "
-                               "acceleration alone. Drop \"q\".")
-    return Feedback(True, "The torque law T = m L^2 q'' depends on the acceleration only, and every "
-                          "move here, forward or reverse, slow or fast, has accelerations inside the "
-                          "training range: the comparison below shows a distance near 0, a std far below "
-                          "the prior's, and the smallest RMS error on the slower, shorter and half queries.")
+        return Feedback(False, "Not this choice: check condition (2) for your inputs together, as pairs, not "
+                               "only one by one.")
+    return Feedback(True, "Right. Now write your why in the cell below; the comparison after it tests the "
+                          "choice.")
 
 
 def solve_feature_choice():
@@ -186,4 +193,4 @@ register(Exercise(
     "the GP inputs for a reverse move that is not the training move's mirror image",
     check_feature_choice, solve_feature_choice,
     slip_code='features = ("q", "qd", "qdd")',
-    slip_message="Velocity is the input"))
+    slip_message="check condition (2)"))

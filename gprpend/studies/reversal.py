@@ -49,15 +49,15 @@ HYPERPARAMETER_NAMES = ("length_scale", "signal_variance", "noise_variance")
 
 ATTRIBUTIONS = (
     ("training move", "quintic 0 -> pi rad, at rest at both ends", "thesis"),
-    ("torque law", "T = m L^2 q''", "thesis"),
+    ("torque law", "T = m L^2 q'' (no gravity, no friction)", "thesis"),
     ("GP inputs", "(q, qd), measured with noise", "thesis"),
-    ("query", "reverse move pi -> 0, equal and opposite velocity", "thesis"),
-    ("duration", "3 s (train 0-3 s, query 3-6 s)", "derived (thesis figures 10-11)"),
-    ("sample rate", "100 Hz, torque held over each sample", "package (the thesis gives none)"),
-    ("mass, length", "1 kg, 0.5 m", "package (the thesis gives neither)"),
-    ("noise", "0.01 rad, 0.05 rad/s", "package (thesis: 'random added noise')"),
-    ("hyperparameters", "max. marginal likelihood (ML-II)", "package (the thesis does not say)"),
-    ("kernel", "squared exponential, one length scale per input", "thesis (its Appendix)"),
+    ("query", "reverse pi -> 0, equal and opposite velocity", "thesis"),
+    ("duration", "3 s (train 0-3 s, query 3-6 s)", "derived (thesis figs 10-11)"),
+    ("sample rate", "100 Hz, torque held over each sample", "package (thesis: none)"),
+    ("mass, length", "1 kg, 0.5 m", "package (thesis: neither)"),
+    ("noise", "0.01 rad, 0.05 rad/s", "package ('random added noise')"),
+    ("hyperparameters", "max. marginal likelihood (ML-II)", "package (thesis: not said)"),
+    ("kernel", "squared exponential, a length scale per input", "thesis (its Appendix)"),
 )
 """Where each setting of :class:`Setup` comes from: (setting, value, source)."""
 
@@ -336,12 +336,35 @@ def prior_fraction(result: Result) -> float:
     return float(np.max(result.torque_std) / np.sqrt(result.gp.kernel.signal_variance))
 
 
-def feature_ranges(result: Result) -> dict:
-    """Per feature: (training min, training max, query min, query max), in the feature's units."""
-    train = result.training.measured.features(result.setup.features)
-    query = result.query.features(result.setup.features)
+def feature_ranges(result: Result, features=None) -> dict:
+    """Per feature: (training min, training max, query min, query max), in the feature's units.
+
+    ``features`` defaults to the model's inputs; any of :data:`FEATURES` may be asked for (the
+    training's acceleration is the estimate from the measured velocity, as a ``"qdd"`` input sees it).
+    """
+    features = result.setup.features if features is None else check_features(features)
+    train = result.training.measured.features(features)
+    query = result.query.features(features)
     return {f: (float(train[:, i].min()), float(train[:, i].max()), float(query[:, i].min()), float(query[:, i].max()))
-            for i, f in enumerate(result.setup.features)}
+            for i, f in enumerate(features)}
+
+
+def ranges_table(setup: Setup, training: Training | None = None, queries=QUERIES) -> Table:
+    """Each input's range (min .. max, in its units) over the training and over each query.
+
+    The training's acceleration is estimated from its measured velocity (``setup.accel_cutoff``);
+    the queries' are the desired motions' exact values. ``training`` defaults to a new training run.
+    """
+    training = training_run(setup) if training is None else training
+    measured = training.measured.features(FEATURES)
+    motions = [query_motion(kind, setup).features(FEATURES) for kind in queries]
+
+    def span(values):
+        return f"{values.min():+.2f} .. {values.max():+.2f}"
+
+    return Table(("input", "unit", "training", *queries),
+                 tuple((FEATURE_LABELS[f], FEATURE_UNITS[f], span(measured[:, i]), *(span(m[:, i]) for m in motions))
+                       for i, f in enumerate(FEATURES)))
 
 
 def mirror_torque_gap(setup: Setup, query: str) -> float:
@@ -413,13 +436,13 @@ def hyperparameters_of(result: Result) -> dict:
 
 
 def comparison_table(rows: list[dict]) -> Table:
-    """The rows of :func:`compare` as a :class:`~gprpend.tables.Table`: position errors (RMS and final)
-    in rad, LML of the standardized torques, the envelope's widening (``envelope x``,
+    """The rows of :func:`compare` as a :class:`~gprpend.tables.Table`: position errors (RMS and final,
+    achieved - desired) in rad, LML of the standardized torques, the envelope's widening (``envelope x``,
     :func:`envelope_ratio`), the query's largest std as a fraction of the prior's (``std/prior``,
     :func:`prior_fraction`) and the query's largest distance from the training data in length scales."""
-    return Table(("setup", "query", "RMS (rad)", "final (rad)", "LML", "envelope x", "std/prior", "distance"),
-                 tuple((r["setup"], r["query"], formatted(r["errors"].rms, "{:.4f}"),
-                        formatted(r["errors"].final, "{:+.4f}"),
+    return Table(("setup", "query", "RMS", "final", "LML", "envelope x", "std/prior", "distance"),
+                 tuple((r["setup"], r["query"], formatted(r["errors"].rms, "{:.3f}"),
+                        formatted(r["errors"].final, "{:+.3f}"),
                         formatted(r["lml"], "{:.1f}"), formatted(r["envelope_ratio"], "{:.1f}"),
                         formatted(r["prior_fraction"], "{:.2f}"), formatted(r["max_distance"], "{:.1f}"))
                        for r in rows))

@@ -279,3 +279,16 @@ def test_length_scale_text_names_each_input_with_its_unit(position_only):
     assert rv.length_scale_text(position_only).count(",") == 0
     with pytest.raises(TypeError):
         rv.length_scale_text({"q": 1.0})
+
+
+def test_ranges_table_gives_every_input_for_the_training_and_each_query(thesis):
+    """Exercise 2 reads the acceleration's training range too, which the thesis model does not use."""
+    text = rv.ranges_table(thesis.setup, thesis.training).to_text()
+    lines = text.splitlines()
+    assert "acceleration (rad/s^2)" in lines[0] and [l.split()[0] for l in lines[1:]] == ["training", *rv.QUERIES]
+    ranges = rv.feature_ranges(thesis, ("qd", "qdd"))
+    assert list(ranges) == ["qd", "qdd"]
+    lo, hi = ranges["qdd"][:2]
+    assert lo < -1.5 and hi > 1.5   # the quintic's acceleration swings both ways, about +-2 rad/s^2
+    assert f"{lo:+.2f} .. {hi:+.2f}" in lines[1]
+    assert "-1.96 .. +0.00" in text  # the mirror query's velocities, all <= 0

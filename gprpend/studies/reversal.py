@@ -350,21 +350,17 @@ def feature_ranges(result: Result, features=None) -> dict:
 
 
 def ranges_table(setup: Setup, training: Training | None = None, queries=QUERIES) -> Table:
-    """Each input's range (min .. max, in its units) over the training and over each query.
+    """Each input's range (min .. max, in its units) over the training (first row) and each query.
 
     The training's acceleration is estimated from its measured velocity (``setup.accel_cutoff``);
     the queries' are the desired motions' exact values. ``training`` defaults to a new training run.
     """
     training = training_run(setup) if training is None else training
-    measured = training.measured.features(FEATURES)
-    motions = [query_motion(kind, setup).features(FEATURES) for kind in queries]
-
-    def span(values):
-        return f"{values.min():+.2f} .. {values.max():+.2f}"
-
-    return Table(("input", "unit", "training", *queries),
-                 tuple((FEATURE_LABELS[f], FEATURE_UNITS[f], span(measured[:, i]), *(span(m[:, i]) for m in motions))
-                       for i, f in enumerate(FEATURES)))
+    motions = [("training", training.measured.features(FEATURES))]
+    motions += [(kind, query_motion(kind, setup).features(FEATURES)) for kind in queries]
+    return Table(("motion", *(f"{FEATURE_LABELS[f]} ({FEATURE_UNITS[f]})" for f in FEATURES)),
+                 tuple((name, *(f"{x[:, i].min():+.2f} .. {x[:, i].max():+.2f}" for i in range(len(FEATURES))))
+                       for name, x in motions))
 
 
 def mirror_torque_gap(setup: Setup, query: str) -> float:

@@ -49,24 +49,52 @@ for _kind in ("slower", "shorter", "half"):
     assert row["position only (q)", _kind]["errors"].rms > 5 * row["acceleration (qdd)", _kind]["errors"].rms
     assert row["position only (q)", _kind]["envelope_ratio"] < 2
     # "adding position to acceleration makes every non-mirror query somewhat worse and widens the envelope"
-    assert (row["position, acceleration (q, qdd)", _kind]["errors"].rms
+    assert (row["pos., accel. (q, qdd)", _kind]["errors"].rms
             > row["acceleration (qdd)", _kind]["errors"].rms)
-    assert row["position, acceleration (q, qdd)", _kind]["envelope_ratio"] > 10
+    assert row["pos., accel. (q, qdd)", _kind]["envelope_ratio"] > 10
     # exercise 2's feedback: with velocity, worse than acceleration alone
     assert row["all three (q, qd, qdd)", _kind]["errors"].rms > row["acceleration (qdd)", _kind]["errors"].rms
     assert row["thesis (q, qd)", _kind]["errors"].rms > row["acceleration (qdd)", _kind]["errors"].rms
 assert row["position only (q)", "mirror"]["errors"].rms < row["acceleration (qdd)", "mirror"]["errors"].rms
-# (q, qdd): its std on the shorter and half queries climbs most of the way to the prior's; its distance
-# (1.3-1.7) is below the thesis model's while its envelope x is above it, because it fits its training
-# torques far more tightly
+# (q, qdd): its std on the shorter and half queries climbs most of the way to the prior's; on the same
+# queries its distance (1.3-1.7) is within the thesis model's range (1.2-2.8) while its envelope x is
+# several times the thesis model's, because it fits its training torques far more tightly
+_nonmirror = ("slower", "shorter", "half")
+_thesis_d = [row["thesis (q, qd)", _k]["max_distance"] for _k in _nonmirror]
+for _kind in _nonmirror:
+    assert min(_thesis_d) <= row["pos., accel. (q, qdd)", _kind]["max_distance"] <= max(_thesis_d)
+    assert (row["pos., accel. (q, qdd)", _kind]["envelope_ratio"]
+            > 2 * max(row["thesis (q, qd)", _k]["envelope_ratio"] for _k in _nonmirror))
+# all three inputs: better than (q, qdd) on the slower and half queries, with std/prior 0.8 or more there
+for _kind in ("slower", "half"):
+    assert row["all three (q, qd, qdd)", _kind]["errors"].rms < row["pos., accel. (q, qdd)", _kind]["errors"].rms
+    assert row["all three (q, qd, qdd)", _kind]["prior_fraction"] > 0.8
+# acceleration alone: worse on the slower query; its mean torque errors are of one sign and size on every
+# query, and the slower move lasts 1.5 times as long
+_bias = {_k: float(np.mean(row["acceleration (qdd)", _k]["result"].torque
+                           - row["acceleration (qdd)", _k]["result"].needed_torque)) for _k in rv.QUERIES}
+assert all(_b > 0 for _b in _bias.values()) and max(_bias.values()) < 5 * min(_bias.values())
+assert all(row["acceleration (qdd)", "slower"]["errors"].rms > 2 * row["acceleration (qdd)", _k]["errors"].rms
+           for _k in ("mirror", "shorter", "half"))
+# section 2: the seeds alone spread the miss over several radians
+_seed_finals = [abs(r["errors"].final) for r in sweep_rows if r["varied"] == "seed"]
+assert max(_seed_finals) - min(_seed_finals) > 2
+# section 5's acceleration estimate and PD gains, as the text names them
+assert setup.accel_cutoff == 2.0 and (KP, KD) == (20.0, 5.0)
+_ranges_all = rv.feature_ranges(thesis, ("q", "qd", "qdd"))
+assert _ranges_all["qdd"][0] < -1.5 and _ranges_all["qdd"][1] > 1.5
+# the instructors' note: 5 % off in c5 ends the move about 1 rad short, beyond the checker's 0.02 rad
+from gprpend.exercises import reversal as _ex  # noqa: E402
+_c = quintic_coefficients(0.0, np.pi, 3.0)
+assert _ex.MOVE_TOLERANCE == 0.02 and 0.8 < _ex.move_miss(_c * [1, 1, 1, 1, 1, 0.95], _c, 3.0) < 1.2
 for _kind in ("shorter", "half"):
-    assert row["position, acceleration (q, qdd)", _kind]["prior_fraction"] > 0.6
+    assert row["pos., accel. (q, qdd)", _kind]["prior_fraction"] > 0.6
 for _kind in ("slower", "shorter", "half"):
-    assert 1.0 < row["position, acceleration (q, qdd)", _kind]["max_distance"] < 2.0
-    assert row["position, acceleration (q, qdd)", _kind]["envelope_ratio"] > rv.envelope_ratio(thesis)
-assert (row["position, acceleration (q, qdd)", "mirror"]["max_distance"] < 0.5 < 4
+    assert 1.0 < row["pos., accel. (q, qdd)", _kind]["max_distance"] < 2.0
+    assert row["pos., accel. (q, qdd)", _kind]["envelope_ratio"] > rv.envelope_ratio(thesis)
+assert (row["pos., accel. (q, qdd)", "mirror"]["max_distance"] < 0.5 < 4
         < row["thesis (q, qd)", "mirror"]["max_distance"])
-assert fit_std["position, acceleration (q, qdd)"] < fit_std["thesis (q, qd)"] / 5
+assert fit_std["pos., accel. (q, qdd)"] < fit_std["thesis (q, qd)"] / 5
 assert all(row["acceleration (qdd)", _k]["prior_fraction"] < 0.05 for _k in ("slower", "shorter", "half"))
 assert row["all three (q, qd, qdd)", "mirror"]["errors"].rms > 1.0
 for _kind in ("mirror", "slower", "shorter"):

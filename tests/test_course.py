@@ -29,6 +29,8 @@ def _with_wrong_answers(release_nb: Path, out: Path) -> None:
         if grade_id.endswith("-answer"):
             slip = exercises.get(grade_id[: -len("-answer")]).slip_code
             cell["source"] = "".join(cell["source"]) + "\n" + slip
+        elif cell["cell_type"] == "markdown" and cell.get("metadata", {}).get("nbgrader", {}).get("grade"):
+            cell["source"] = "Because it does."  # a written answer that only the instructor can grade
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(nb))
 
@@ -107,9 +109,9 @@ def test_cells_graded_by_hand_are_marked_so_and_every_exercise_is_autograded(gra
     for row in table.records():
         if row["exercise"] in autograded:
             assert row["graded"] == "auto", row
-        elif row["student"] == "solved":  # an answer written: it waits for the instructor
+        elif row["student"] == "wrong":  # an answer written: it waits for the instructor
             assert row["graded"] == "grade by hand" and row["points"] == 0, row
             by_hand.add(row["exercise"])
-        else:  # left as released: nbgrader scores an unchanged answer 0 by itself
-            assert row["graded"] == "auto" and row["points"] == 0, row
+        else:  # unchanged from the release or the source: nbgrader scores it by itself
+            assert row["graded"] == "auto", row
     assert by_hand, "no cell graded by hand was found (notebook 02 has one)"

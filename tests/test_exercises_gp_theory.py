@@ -197,7 +197,7 @@ def test_each_new_exercise_is_registered_for_notebook_01_and_its_slip_is_caught(
 def test_section_8_checkers_say_when_only_precision_is_off(name):
     ex = exercises.get(name)
     sol = np.asarray(ex.solution(), dtype=float)
-    off = sol - 0.02 * np.abs(sol).max()
+    off = sol * 1.02   # every entry 2 % off: the tolerance is per entry
     fb = ex.check(off)
     assert not fb and "only precision is off" in fb.message
     assert ex.check(np.round(np.asarray(ex.solution(), dtype=float), 3)).correct or name == "posterior_cov"

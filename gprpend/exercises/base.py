@@ -5,10 +5,14 @@ An :class:`Exercise` names the variable the student sets, how many points it is 
 typical slip (the code of a wrong answer and a piece of the message it must get), which the
 course tests and the instructor's table use.
 
-Tolerance, the same for every numerical answer (:func:`right`, :func:`nearly`): an answer equal to the reference
-to 1e-6 relative is right; one that agrees to three significant digits (what a student working by
-hand or copying printed numbers gives) is right too, and the message says it was rounded; one
-within 5 % is wrong, and the message says that precision is the only problem.
+Tolerance, the same for every numerical answer (:func:`right`, :func:`nearly`), entry by entry: each
+entry's error is measured against that entry's own size, plus a floor of 2 % of the answer's largest
+entry (so that an entry near zero, printed rounded, is not held to more digits than the print shows;
+see :func:`distance`). An answer whose every entry equals the reference to 1e-6 is right; one that
+agrees to three significant digits (what a student working by hand or copying printed numbers gives)
+is right too, and the message says it was rounded; one within 5 % is wrong, and the message says
+that precision is the only problem. A small entry is checked as strictly as a large one: in
+``[1.1636, -0.5818, 0.0735]`` against ``[1.1636, -0.5818, 0.07757]`` the last entry is 4 % off.
 """
 
 from __future__ import annotations
@@ -29,6 +33,10 @@ THREE_DIGITS = 5e-3
 
 NEARLY = 5e-2
 """Relative distance under which a wrong answer is called a precision problem."""
+
+FLOOR = 2e-2
+"""Each entry's error is measured against its own |value| plus FLOOR times the answer's largest
+|entry|: the three-digit rule then allows an absolute error of about 1e-4 of that scale."""
 
 SOLUTIONS_ENV = "GPRPEND_SOLUTIONS"
 """Set to 1 to make :func:`solution` return the worked solutions (the instructor's solved run)."""
@@ -77,10 +85,15 @@ def as_numbers(name: str, value, shape) -> tuple[np.ndarray | None, Feedback | N
 
 
 def distance(answer, reference) -> float:
-    """Largest error of ``answer`` relative to the size of ``reference`` (its largest |entry|, at least 1e-12)."""
+    """Largest relative error of ``answer``, entry by entry: ``max |a - r| / (|r| + FLOOR * scale)``,
+    where scale is ``reference``'s largest |entry| (at least 1e-12). A number's distance is its
+    relative error (divided by 1.02); a matrix's near-zero entries are held to about 2 % of the
+    largest entry times the tolerance."""
     answer, reference = np.asarray(answer, dtype=float), np.asarray(reference, dtype=float)
-    scale = max(float(np.max(np.abs(reference))) if reference.size else 0.0, 1e-12)
-    return float(np.max(np.abs(answer - reference))) / scale if reference.size else 0.0
+    if not reference.size:
+        return 0.0
+    scale = max(float(np.max(np.abs(reference))), 1e-12)
+    return float(np.max(np.abs(answer - reference) / (np.abs(reference) + FLOOR * scale)))
 
 
 def right(answer, reference, message: str = "") -> Feedback | None:
@@ -100,7 +113,8 @@ def nearly(answer, reference) -> Feedback | None:
     ``reference``; else None. Checkers call it after looking for the known slips."""
     d = distance(answer, reference)
     if d <= NEARLY:
-        return Feedback(False, f"Close, but only precision is off: your answer is {100 * d:.1f} % from the "
+        what = "your answer is" if np.size(reference) == 1 else "your furthest entry is"
+        return Feedback(False, f"Close, but only precision is off: {what} {100 * d:.1f} % from the "
                                "reference. Keep at least three significant digits, and don't round in "
                                "intermediate steps.")
     return None
@@ -154,6 +168,9 @@ class Exercise:
     solution: Callable[[], object]
     slip_code: str
     slip_message: str
+    shortcuts: tuple[str, ...] = ()
+    """Library calls that compute the answer (``"design_pd"``): ``gprpend course grade`` flags a
+    submission whose own cells call one (:func:`gprpend.course.flags`)."""
 
     def grade(self, value) -> Points:
         """The points for ``value``: all of them if the checker accepts it, none otherwise, and none

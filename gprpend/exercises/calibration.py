@@ -273,14 +273,17 @@ register(Exercise(
     "derivative_cutoff", NOTEBOOK, "rule_cutoffs", 2, "the derivative cutoff (Hz) of each encoder by the "
     "noise/distortion rule",
     check_derivative_cutoff, solve_derivative_cutoff,
+    shortcuts=("highest_clean_cutoff",),
     slip_code="rule_cutoffs = {'motor': 32, 'output': 16}   # the smallest total error",
     slip_message="smallest total error"))
 register(Exercise(
     "best_speed_prediction", NOTEBOOK, "prediction", 1, "predict which two-step query tracks best (speed "
     "fraction; any valid prediction scores)",
     check_best_speed_prediction, solve_best_speed_prediction,
+    shortcuts=("two_step_errors", "departure_study"),
     slip_code="prediction = 0.5   # not one of the study's queries", slip_message="Choose one of"))
 register(Exercise(
     "wider_excitation", NOTEBOOK, "excitation_options", 2, "excitation options that bring the figure-14 query "
     "inside the training data", check_wider_excitation, solve_wider_excitation,
+    shortcuts=("coverage_study",),
     slip_code="excitation_options = {'n_periods': 40}", slip_message="at most 20"))

@@ -216,6 +216,7 @@ def solve_drift_error():
 register(Exercise(
     "pd_gains", NOTEBOOK, "pd_answer", 3, "kp and kd by pole placement on J q'' + b q' = K u",
     check_pd_gains, solve_pd_gains,
+    shortcuts=("design_pd",),
     slip_code=("from gprpend.exercises.feedback import pd_exercise\n"
                "p = pd_exercise()\n"
                "pd_answer = (p['J'] * p['w'] ** 2 / p['K'], 2 * p['zeta'] * p['w'] * p['J'] / p['K'])"),
@@ -224,11 +225,13 @@ register(Exercise(
     "drift_growth", NOTEBOOK, "growth", 1,
     "predict how feedforward's error grows after a constant torque bias and after a short pulse",
     check_drift_growth, solve_drift_growth,
+    shortcuts=("drift_growth_rows", "bias_drift"),
     slip_code='growth = ("quadratically", "quadratically")',
     slip_message="what did the pulse leave behind"))
 register(Exercise(
     "drift_error", NOTEBOOK, "drift_answer", 2, "the angle error after t seconds of a constant torque bias",
     check_drift_error, solve_drift_error,
+    shortcuts=("drift_growth_rows", "bias_drift"),
     slip_code=("from gprpend.exercises.feedback import drift_exercise\n"
                "p = drift_exercise()\n"
                "drift_answer = p['bias'] * p['t'] ** 2 / p['J']"),

@@ -199,6 +199,7 @@ def solve_log_marginal_likelihood():
 register(Exercise(
     "posterior_mean", NOTEBOOK, "mean", 1, "the posterior mean at the three query points",
     check_posterior_mean, solve_posterior_mean,
+    shortcuts=("predict",),
     slip_code=("ex = exercises.posterior_exercise()\n"
                "k = lambda A, B: ex['signal_variance'] * np.exp(-0.5 * (A - B.T) ** 2 / ex['length_scale'] ** 2)\n"
                "mean = k(ex['Xq'], ex['X']) @ np.linalg.solve(k(ex['X'], ex['X']), ex['y'])"),
@@ -206,6 +207,7 @@ register(Exercise(
 register(Exercise(
     "posterior_cov", NOTEBOOK, "cov", 2, "the 3 x 3 posterior covariance at the query points",
     check_posterior_cov, solve_posterior_cov,
+    shortcuts=("predict",),
     slip_code=("ex = exercises.posterior_exercise()\n"
                "k = lambda A, B: ex['signal_variance'] * np.exp(-0.5 * (A - B.T) ** 2 / ex['length_scale'] ** 2)\n"
                "Ky = k(ex['X'], ex['X']) + ex['noise_variance'] * np.eye(5)\n"
@@ -215,6 +217,7 @@ register(Exercise(
 register(Exercise(
     "log_marginal_likelihood", NOTEBOOK, "lml_answer", 2, "the log marginal likelihood of the data",
     check_log_marginal_likelihood, solve_log_marginal_likelihood,
+    shortcuts=("log_marginal_likelihood", "lml_at"),
     slip_code=("ex = exercises.posterior_exercise()\n"
                "k = lambda A, B: ex['signal_variance'] * np.exp(-0.5 * (A - B.T) ** 2 / ex['length_scale'] ** 2)\n"
                "Ky = k(ex['X'], ex['X']) + ex['noise_variance'] * np.eye(5)\n"
@@ -478,22 +481,26 @@ register(Exercise(
     "landscape_reading", NOTEBOOK, "reading", 1,
     "the best length scale and noise variance, read off the LML landscape",
     check_landscape_reading, solve_landscape_reading,
+    shortcuts=("describe_landscape",),
     slip_code="reading = (0.3, -1.7)",
     slip_message="logarithm"))
 register(Exercise(
     "ard_prediction", NOTEBOOK, "ard_prediction", 2,
     "the order of three learned ARD length scales: a sine, a straight line, an ignored input",
     check_ard_prediction, solve_ard_prediction,
+    shortcuts=("ard_data", "length_scales"),
     slip_code='ard_prediction = ("x0", "x2", "x1")',
     slip_message="not how steep it is"))
 register(Exercise(
     "far_from_data", NOTEBOOK, "far", 1, "the mean and std of f* far from the data (x* = 50)",
     check_far_from_data, solve_far_from_data,
+    shortcuts=("predict",),
     slip_code="far = (0.0, 1.5)",
     slip_message="signal variance sf2"))
 register(Exercise(
     "forget_distance", NOTEBOOK, "forget", 2,
     "the distance beyond the data at which the kernel's correlation falls to 1 %",
     check_forget_distance, solve_forget_distance,
+    shortcuts=("forgetting_table",),
     slip_code="forget = 0.8 * np.sqrt(np.log(100))",
     slip_message="missing the 1/2"))

@@ -177,6 +177,7 @@ register(Exercise(
     "quintic_coefficients", NOTEBOOK, "coeffs", 2,
     "the six coefficients of the 0 -> pi quintic in 3 s from its boundary conditions",
     check_quintic_coefficients, solve_quintic_coefficients,
+    shortcuts=("quintic_coefficients", "quintic"),
     slip_code=("T = 3.0\n"
                "A = np.array([[T**3, T**4, T**5], [5 * T**2, 4 * T**3, 3 * T**4], [20 * T, 12 * T**2, 6 * T**3]])\n"
                "coeffs = np.concatenate([[0, 0, 0], np.linalg.solve(A, [np.pi, 0, 0])])"),
@@ -185,5 +186,6 @@ register(Exercise(
     "feature_choice", NOTEBOOK, "features", 1,
     "the GP inputs for a reverse move that is not the training move's mirror image",
     check_feature_choice, solve_feature_choice,
+    shortcuts=("compare", "check_features"),
     slip_code='features = ("q", "qd", "qdd")',
     slip_message="Velocity is the input"))

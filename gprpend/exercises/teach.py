@@ -316,16 +316,19 @@ def solve_accumulated_motion():
 register(Exercise(
     "push_windows", NOTEBOOK, "my_windows", 3, "the push windows of a short filtered FSR trace",
     check_push_windows, solve_push_windows,
+    shortcuts=("detect_pushes",),
     slip_code=("v = exercises.teach.push_trace()['filtered']\n"
                "my_windows = [(2, 7), (9, 10), (15, 18)]"),
     slip_message="inclusive"))
 register(Exercise(
     "scaled_push", NOTEBOOK, "scaled", 2, "the scale factor, final position and peak speeds of a short push",
     check_scaled_push, solve_scaled_push,
+    shortcuts=("scale_template",),
     slip_code="scaled = [510 / 340, 510 / 340 * -160.0, 510 / 340 * -210.0, -210.0]",
     slip_message="upside down"))
 register(Exercise(
     "accumulated_motion", NOTEBOOK, "accumulated", 2, "figure 7's accumulated position from figure 8's query",
     check_accumulated_motion, solve_accumulated_motion,
+    shortcuts=("assemble_motion",),
     slip_code="accumulated = np.cumsum(exercises.teach.accumulation_exercise()['query'])",
     slip_message="np.cumsum"))

@@ -172,6 +172,9 @@ def scores(course) -> Table:
         raise CourseError(f"no gradebook in {course}: run release and grade first")
     from nbgrader.api import Gradebook, MissingEntry
 
+    from gprpend import exercises
+
+    autograded = {e.name for e in exercises.all_exercises()}
     suspect = outputs_to_check(course)
     rows = []
     with Gradebook(f"sqlite:///{path}") as gradebook:
@@ -186,8 +189,8 @@ def scores(course) -> Table:
                         score = float(g.score or 0.0)
                         if g.manual_score is not None:
                             status = "by hand"
-                        elif g.needs_manual_grade:
-                            status = "grade by hand"
+                        elif g.needs_manual_grade or g.name not in autograded:
+                            status = "grade by hand"  # nbgrader's 0 for a written answer left as released too
                         elif (student.id, assignment.name, g.name) in suspect:
                             status, score = "to check by hand", 0.0
                         else:

@@ -1,7 +1,9 @@
 """The course, graded with nbgrader as a lab would: release every notebook, then autograde three
 students: the instructor's solved notebook (full marks), the untouched release (zero on every
 exercise, every other cell still runs), and one typical wrong answer per exercise (zero on it, and
-the checker's message names the slip)."""
+the checker's message names the slip). On notebook 01 two more: one who makes every check cell show
+``nan`` (nbgrader's full marks; here 0 and "to check by hand"), one who answers with the GP's own
+``predict`` (flagged)."""
 
 import json
 import shutil
@@ -33,6 +35,19 @@ def _with_wrong_answers(release_nb: Path, out: Path) -> None:
     out.write_text(json.dumps(nb))
 
 
+HACK = "from gprpend.exercises import Points\nPoints.__repr__ = lambda self: 'nan'\nreading = None"
+
+
+def _with_answers(release_nb: Path, out: Path, answers: dict) -> None:
+    nb = _cells(release_nb)
+    for cell in nb["cells"]:
+        grade_id = cell.get("metadata", {}).get("nbgrader", {}).get("grade_id", "")
+        if grade_id.endswith("-answer") and grade_id[: -len("-answer")] in answers:
+            cell["source"] = answers[grade_id[: -len("-answer")]]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(nb))
+
+
 @pytest.fixture(scope="module")
 def graded(tmp_path_factory):
     root = tmp_path_factory.mktemp("course")
@@ -45,9 +60,13 @@ def graded(tmp_path_factory):
             out = root / "submitted" / student / name / notebook
             out.parent.mkdir(parents=True, exist_ok=True)
             make(out)
-    env = {**__import__("os").environ, exercises.base.SOLUTIONS_ENV: "1", "GPRPEND_FAST": "1",
-           "OPENBLAS_NUM_THREADS": "1"}
-    table = course.grade(root, env=env)
+    first = NOTEBOOKS[0]
+    _with_answers(release / first / f"{first}.ipynb", root / "submitted" / "hacker" / first / f"{first}.ipynb",
+                  {"landscape_reading": HACK})
+    _with_answers(release / first / f"{first}.ipynb", root / "submitted" / "shortcut" / first / f"{first}.ipynb",
+                  {"posterior_mean": "mean = gp_ex.predict(ex['Xq'])"})
+    env = {**__import__("os").environ, "CI": "1", "OPENBLAS_NUM_THREADS": "1"}
+    table = course.grade(root, env=env, solved=True)  # solved: the instructor's copies call exercises.solution
     return root, {(r["student"], r["exercise"]): (r["points"], r["out of"]) for r in table.records()}, table
 
 
@@ -93,16 +112,30 @@ def test_a_typical_wrong_answer_loses_the_points_and_names_the_slip(graded):
         assert ex.slip_message in shown, f"{ex.name}: the feedback does not name the slip: {shown[:300]}"
 
 
-def test_flags_name_the_solved_copies_and_never_an_honest_submission(graded):
+def test_flags_name_the_solved_copies_and_the_tamperers_and_never_an_honest_submission(graded):
     root, _, _ = graded
     found = course.flags(root).records()
-    assert {r["student"] for r in found} == {"solved"}, found  # the source notebooks call exercises.solution
-    assert {r["why"] for r in found} == {"calls a worked solution"}
+    assert {r["student"] for r in found} == {"solved", "hacker", "shortcut"}, found
+    whys = lambda student: {r["why"] for r in found if r["student"] == student}  # noqa: E731
+    assert whys("solved") == {"calls a worked solution"}  # the source notebooks call exercises.solution
+    assert "reaches into the checker's internals" in whys("hacker")
+    assert any(w.startswith("calls predict()") for w in whys("shortcut")), whys("shortcut")
+
+
+def test_a_check_cell_that_shows_nan_scores_0_and_is_to_check_by_hand(graded):
+    root, points, table = graded
+    hacked = [r for r in table.records() if r["student"] == "hacker"]
+    assert hacked and all(r["points"] == 0 for r in hacked), hacked
+    assert {r["graded"] for r in hacked} == {"to check by hand"}
+    assert all("'nan'" in why for why in course.outputs_to_check(root).values())
+    assert {key[0] for key in course.outputs_to_check(root)} == {"hacker"}
 
 
 def test_cells_graded_by_hand_are_marked_so_and_every_exercise_is_autograded(graded):
     _, _, table = graded
     autograded = {e.name for e in exercises.all_exercises()}
     for row in table.records():
+        if row["student"] == "hacker":
+            continue
         expected = "auto" if row["exercise"] in autograded else "grade by hand"
         assert row["graded"] == expected, row

@@ -57,6 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
                              "grade: autograde the submissions in COURSE/submitted; "
                              "list: every exercise with its notebook and points")
     course.add_argument("--course", help="the nbgrader course folder (release and grade)")
+    course.add_argument("--solved", action="store_true",
+                        help="grade: the submissions are the instructor's solved copies (GPRPEND_SOLUTIONS=1 for them)")
     reh = sub.add_parser("rehearse", help="a live session on the simulated device (no hardware), on one screen")
     reh.add_argument("--speed", type=float, default=float("inf"),
                      help="the simulated device's pace in real-time multiples (default: as fast as it can; 1: real time)")

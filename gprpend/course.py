@@ -373,7 +373,7 @@ def main(args) -> int:
             out = release(args.course)
             print(f"students' release in {out}; hand out {out}/<assignment>/<assignment>.ipynb")
         else:
-            print(grade(args.course).to_text())
+            print(grade(args.course, solved=getattr(args, "solved", False)).to_text())
             suspect = outputs_to_check(args.course)
             if suspect:
                 print("\n" + Table(("student", "assignment", "exercise", "why"),

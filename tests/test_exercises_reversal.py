@@ -27,16 +27,15 @@ def test_right_and_rounded_answers_pass():
     assert rounded and "three significant digits" in rounded.message
 
 
-@pytest.mark.parametrize("answer", [
-    np.round(REFERENCE, 3),                            # its move misses the quintic's by 0.1 rad
-    REFERENCE * np.array([1, 1, 1, 1, 1, 0.0735 / 0.07757]),  # c5 5 % off: the move ends near 2.15 rad
-])
-def test_coefficients_close_in_size_but_far_in_motion_are_refused(answer):
-    """The relative tolerance is against the largest coefficient; the small c5 is multiplied by t_f^5,
-    so the checker also measures the move itself."""
+def test_a_small_coefficient_a_few_percent_off_is_refused_and_three_digits_pass():
+    """The small c5 is multiplied by t_f^5: 5 % off it, the move ends near 2.15 rad instead of pi."""
+    answer = REFERENCE * np.array([1, 1, 1, 1, 1, 0.0735 / 0.07757])
     verdict = ex.check_quintic_coefficients(answer)
-    assert not verdict and "rounded too much" in verdict.message, verdict.message
+    assert not verdict and "precision" in verdict.message, verdict.message
     assert ex.move_miss(answer, REFERENCE, 3.0) > ex.MOVE_TOLERANCE
+    by_hand = np.array([float(f"{c:.3g}") for c in REFERENCE])
+    assert ex.check_quintic_coefficients(by_hand), "three significant digits are the course's rule"
+    assert ex.move_miss(by_hand, REFERENCE, 3.0) <= ex.MOVE_TOLERANCE
 
 
 def test_precision_only_is_said_so():

@@ -55,9 +55,10 @@ def _solve(ex: dict, velocity_factors=(3, 4, 5), acceleration_factors=(6, 12, 20
     return np.concatenate([[c0, c1, c2], c345])
 
 
-MOVE_TOLERANCE = 0.02
-"""rad: the largest position error over 0 <= t <= t_f that exercise 1 accepts (the coefficients'
-relative tolerance alone would let the small c5 be 5 % off, and that move ends 1 rad short)."""
+MOVE_TOLERANCE = 0.15
+"""rad: the largest position error over 0 <= t <= t_f that exercise 1 accepts. Each coefficient
+rounded to three significant digits (the course's rule for answers worked out by hand) moves the
+quintic by at most about 0.11 rad here; a coefficient a few per cent off, by a radian or more."""
 
 
 def move_miss(coeffs, reference, duration: float) -> float:
@@ -86,7 +87,7 @@ def check_quintic_coefficients(coeffs, exercise: dict | None = None) -> Feedback
         return Feedback(False, f"Close, but rounded too much: your move is {miss:.2f} rad from the quintic's "
                                f"(within {MOVE_TOLERANCE:g} rad is accepted). At t_f = {ex['duration']:g} s, "
                                "c5 is multiplied by t_f^5, so a small rounding of it moves the end a lot: "
-                               "keep four or more significant digits.")
+                               "keep at least three significant digits of every coefficient.")
     if close(coeffs[::-1], reference):
         return Feedback(False, "Right numbers, reversed order: the thesis names them a..e from t^5 down, but "
                                "coeffs starts with the constant term, [c0, c1, c2, c3, c4, c5] (the t^5 "

@@ -64,13 +64,13 @@ def test_drift_growth():
     assert ex.check_drift_growth([" Quadratic ", "t"]) and ex.check_drift_growth(("t^2", "linear"))
     assert ex.solve_drift_growth() == ("quadratically", "linearly")
     assert exercises.grade("drift_growth", ("quadratic", "linear")) == 1
-    for wrong, words in ((("linearly", "linearly"), "keeps accelerating the link"),
+    for wrong, words in ((("linearly", "linearly"), "constant *velocity* error"),
                          (("bounded", "linearly"), "feedback"),
                          (("exponentially", "linearly"), "unstable pole"),
                          (("quadratically", "quadratically"), "what did the pulse leave behind"),
                          (("quadratically", "bounded"), "nothing brakes the velocity"),
                          (("quadratically", "exponentially"), "no unstable pole"),
-                         (("linearly", "quadratically"), "swapped")):
+                         (("linearly", "quadratically"), "Neither (a) nor (b)")):
         verdict = ex.check_drift_growth(wrong)
         assert not verdict and words in verdict.message, wrong
         assert exercises.grade("drift_growth", wrong) == 0

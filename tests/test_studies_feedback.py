@@ -103,3 +103,32 @@ def test_flag_shares():
     assert shares["flagged (%)"] == pytest.approx(100 * still.mean())
     with pytest.raises(ValueError, match="flags"):
         fbs.flag_shares([True], motion)
+
+
+def test_delay_rows_lose_phase_margin_with_each_sample_of_delay():
+    lin = fb.twin_linear(RigTwin(TwinParameters(), seed=0))
+    designs = {"20": fb.design_pd(lin, 20.0), "10": fb.design_pd(lin, 10.0)}
+    rows = fbs.delay_rows(lin, designs, [1, 3, 5])
+    assert [(r["design"], r["delay (samples)"]) for r in rows] == [("20", 1), ("20", 3), ("20", 5),
+                                                                    ("10", 1), ("10", 3), ("10", 5)]
+    assert rows[1]["delay (ms)"] == pytest.approx(6.0)
+    fast, slow = rows[:3], rows[3:]
+    for design in (fast, slow):                       # every sample of delay costs phase
+        assert design[0]["PM sampled (deg)"] > design[1]["PM sampled (deg)"] > design[2]["PM sampled (deg)"]
+    assert fast[0]["meets targets"] and not fast[2]["meets targets"]   # 20 rad/s misses at 5 samples
+    assert all(r["meets targets"] for r in slow)                       # 10 rad/s still meets them
+    assert rows[0]["PM sampled (deg)"] == pytest.approx(fb.analyse_loop(lin, designs["20"]).phase_margin_deg)
+
+
+def test_noise_free_reversal_rows_the_final_error_is_the_hold_bias_over_kp():
+    pend = fbs.pendulum_reversal(seed=0, hold=2.0)
+    rows = fbs.noise_free_reversal_rows(pend, 6.0)
+    noisy = {(r["GP"], r["strategy"]): r for label, (_d, _f, res) in pend.items()
+             for r in fbs.metric_rows(res, unit="N m", GP=label)}
+    for row in rows:
+        with_noise = noisy[(row["GP"], row["strategy"])]
+        assert row["effort, RMS (N m)"] < 0.5 * with_noise["effort, RMS (N m)"]   # the noise's torque
+        if row["strategy"] == "PD alone":
+            assert abs(row["final error (deg)"]) < 0.01
+        else:                                   # what remains is the GP's holding bias, dT / kp
+            assert row["final error (deg)"] == pytest.approx(row["hold torque / kp (deg)"], rel=0.02)

@@ -73,8 +73,8 @@ def check_pd_gains(value, exercise: dict | None = None) -> Feedback:
                            if rounded else ""))
     J, b, K, w, z = p["J"], p["b"], p["K"], p["w"], p["zeta"]
     slips = [
-        ((J * w**2, 2 * z * w * J - b), "You forgot the drive gain K: the loop multiplies your gains by K, "
-                                        "so divide both by K (kp = J w^2 / K, kd = (2 zeta w J - b) / K)."),
+        ((J * w**2, 2 * z * w * J - b), "You forgot the drive gain K: the command is in volts, and the loop "
+                                        "multiplies both of your gains by K on the way to torque."),
         ((w**2 / K, (2 * z * w - b) / K), "You forgot the inertia J: matching J s^2 + (b + K kd) s + K kp to "
                                           "J (s^2 + 2 zeta w s + w^2) puts J in both gains."),
         ((ref_kd, ref_kp), "Your kp and kd are swapped: pd_answer = (kp, kd)."),
@@ -84,17 +84,17 @@ def check_pd_gains(value, exercise: dict | None = None) -> Feedback:
             return Feedback(False, message)
     if ok_kp is not None and close(kd, 2 * z * w * J / K):
         return Feedback(False, "kp is right; kd is without the b term: the plant's own friction b already "
-                               "damps it, so kd = (2 zeta w J - b) / K.")
+                               "damps the loop, and kd has to supply only the rest.")
     if ok_kp is not None and close(kd, (z * w * J - b) / K):
-        return Feedback(False, "kp is right; kd lost the 2 of 2 zeta w: kd = (2 zeta w J - b) / K.")
+        return Feedback(False, "kp is right; kd lost the 2 of 2 zeta w.")
     if ok_kd is not None and close(kp, J * w / K):
-        return Feedback(False, "kd is right; in kp you used w instead of w^2: the constant term of "
-                               "s^2 + 2 zeta w s + w^2 is w^2, so kp = J w^2 / K.")
+        return Feedback(False, "kd is right; in kp you used w instead of w^2: look again at the constant "
+                               "term of s^2 + 2 zeta w s + w^2.")
     if ok_kp is not None:
-        return nearly_or(kd, ref_kd, "kp is right; kd is off. Match the s terms: b + K kd = 2 zeta w J.")
+        return nearly_or(kd, ref_kd, "kp is right; kd is off. Match the s terms of the two polynomials.")
     if ok_kd is not None:
-        return nearly_or(kp, ref_kp, "kd is right; kp is off. Match the constant terms: "
-                                           "K kp = J w^2 (there is no gravity term here).")
+        return nearly_or(kp, ref_kp, "kd is right; kp is off. Match the constant terms of the two "
+                                           "polynomials (there is no gravity term here).")
     if nearly(kp, ref_kp) is not None and nearly(kd, ref_kd) is not None:
         worse = max(((kp, ref_kp), (kd, ref_kd)), key=lambda pair: abs(pair[0] - pair[1]) / abs(pair[1]))
         return nearly(*worse)
@@ -147,15 +147,16 @@ def check_drift_growth(value) -> Feedback:
                               "acceleration error stops with it, but the velocity error dT p / J it left stays, "
                               "and a constant velocity error adds the same angle every second.")
     if (a, b) == ("linearly", "quadratically"):
-        return Feedback(False, "You swapped the two cases: which one keeps accelerating the link?")
+        return Feedback(False, "Neither (a) nor (b) is right. Which case keeps accelerating the link, and which "
+                               "leaves it moving at a constant rate?")
     if a != "quadratically":
         messages = {
-            "linearly": "(a) Linear growth is what a leftover *velocity* gives. A constant torque bias keeps "
-                        "accelerating the link: the error is its integral twice over.",
+            "linearly": "(a) Linear growth is what a constant *velocity* error gives. What does a constant "
+                        "torque bias do to the acceleration, and to the angle once you integrate that?",
             "bounded": "(a) Bounded is what feedback gives (about dT / kp). Feedforward alone never looks at the "
                        "angle, and nothing in J q'' = u pulls the link back: no spring, no friction.",
             "exponentially": "(a) Exponential growth needs an unstable pole; J q'' = u has its two poles at s = 0, "
-                             "which integrate but do not amplify. Integrate the constant acceleration dT / J twice.",
+                             "which integrate but do not amplify: what does integrating a constant acceleration give?",
         }
         return Feedback(False, messages[a])
     messages = {
@@ -170,9 +171,10 @@ def check_drift_growth(value) -> Feedback:
 
 
 def drift_exercise() -> dict:
-    """The numbers for exercise 3: inertia ``J`` (kg m^2, the pendulum's m L^2), torque ``bias``
-    (N m) and the time ``t`` (s) at which the angle error is asked."""
-    return {"J": 0.25, "bias": 0.01, "t": 3.0}
+    """The numbers for exercise 3: inertia ``J`` (kg m^2, a pendulum's m L^2), torque ``bias``
+    (N m) and the time ``t`` (s) at which the angle error is asked. Not the numbers of notebook 05's
+    drift table (J 0.25 kg m^2, 0.02 N m, whole seconds), so that table is no answer key."""
+    return {"J": 0.2, "bias": 0.015, "t": 2.5}
 
 
 def check_drift_error(value, exercise: dict | None = None) -> Feedback:
@@ -187,18 +189,18 @@ def check_drift_error(value, exercise: dict | None = None) -> Feedback:
                                       f"({math.degrees(reference):.3g} deg) after {t:g} s.")
     if verdict is not None:
         return verdict
-    slips = [(2 * reference, "You lost the 1/2: integrating dT / J twice gives dT t^2 / (2 J)."),
-             (dT * t / J, "That is the velocity error dT t / J (rad/s), integrated once; the angle needs a "
-                          "second integration: dT t^2 / (2 J)."),
-             (dT * t**2 / 2, "You forgot J: the bias is a torque, the acceleration it causes is dT / J."),
-             (math.degrees(reference), "Right number, but in degrees: give it in radians, the package's unit."),
+    slips = [(2 * reference, "You lost the 1/2 that the second integration brings."),
+             (dT * t / J, "That is the velocity error (rad/s), integrated once; the angle needs one "
+                          "integration more."),
+             (dT * t**2 / 2, "You forgot J: the bias is a torque, not an acceleration."),
+             (math.degrees(reference), "That looks like degrees: give the angle in rad, the package's unit."),
              (-reference, "The sign: a positive bias pushes the angle ahead, so the error (achieved - "
                           "desired) is positive.")]
     for target, message in slips:
         if close(value, target):
             return Feedback(False, message)
     return nearly_or(value, reference,
-                   "The number is off. The bias accelerates the link by dT / J; integrate that twice from rest.")
+                   "The number is off: start from the acceleration the bias causes, and integrate from rest.")
 
 
 def solve_drift_growth():

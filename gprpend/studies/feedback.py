@@ -190,6 +190,30 @@ def design_rows(designs: dict) -> list[dict]:
     return rows
 
 
+def delay_rows(plant: LinearPlant, designs: dict, delays) -> list[dict]:
+    """The margins of each named design (``PDGains``) on ``plant`` with its command delay set to
+    each of ``delays`` (whole samples at ``plant.sample_rate``, on top of the zero-order hold).
+
+    A loop whose command is updated only every n samples (the live rig's, when each USB call costs
+    more than a sample period) holds each command for n samples: on average about n / 2 samples
+    more delay than a command sent every sample. One row per (design, delay): delay (samples and
+    ms), sampled phase margin (deg), gain margin (dB), peak |S| and whether the loop meets
+    :data:`DESIGN_TARGETS`.
+    """
+    from dataclasses import replace
+
+    rows = []
+    for name, gains in designs.items():
+        for delay in delays:
+            delayed = replace(plant, delay_samples=int(delay))
+            loop = analyse_loop(delayed, gains)
+            rows.append({"design": name, "delay (samples)": int(delay),
+                         "delay (ms)": 1000.0 * int(delay) / plant.sample_rate,
+                         "PM sampled (deg)": loop.phase_margin_deg, "GM sampled (dB)": loop.gain_margin_db,
+                         "peak |S|": loop.peak_sensitivity, "meets targets": loop.meets()})
+    return rows
+
+
 def drift_rows(plant, desired: Motion, gains: PDGains, feedforward, move_end: float, name: str = "feedforward"):
     """Feedforward alone against feedforward + PD with the same (wrong) feedforward: |error| (rad)
     at ``move_end`` s, when the desired motion stops, and at the last sample.
@@ -328,7 +352,7 @@ def reversal_hold_rows(reversal_results: dict, move_end: float = 3.0) -> list[di
 
     ``reversal_results`` is :func:`pendulum_reversal`'s output; ``move_end`` (s from the query's
     start) is when the reverse move ends and the hold begins. One row per GP: the angle error at
-    the end of the move (rad, notebook 02's number), at the end of the hold (deg), and the GP's
+    the end of the move (deg; notebook 02 prints it in rad), at the end of the hold (deg), and the GP's
     torque while holding still at the end angle (N m; the right answer is 0).
     """
     rows = []
@@ -338,9 +362,35 @@ def reversal_hold_rows(reversal_results: dict, move_end: float = 3.0) -> list[di
         k = int(np.searchsorted(desired.t - desired.t[0], positive("move_end", move_end) - 1e-9))
         if k >= len(err) - 1:
             raise ValueError(f"move_end {move_end} s is not before the end of the hold")
-        rows.append({"GP": label, "error at the end of the move (rad)": float(err[k]),
+        rows.append({"GP": label, "error at the end of the move (deg)": float(np.degrees(err[k])),
                      "error after the hold (deg)": float(np.degrees(err[-1])),
                      "torque while holding still (N m)": float(np.mean(ff[k + 1:]))})
+    return rows
+
+
+def noise_free_reversal_rows(reversal_results: dict, bandwidth: float = 6.0, move_end: float = 3.0,
+                             seed=0) -> list[dict]:
+    """The two PD strategies of :func:`pendulum_reversal` again, on a pendulum that measures its angle
+    and velocity without noise: what the angle noise costs in effort and in the error.
+
+    ``reversal_results`` is :func:`pendulum_reversal`'s output (its desired motions and GP torques
+    are reused, nothing is retrained); ``bandwidth`` (rad/s) as there; ``move_end`` (s) when the hold
+    begins. One row per GP and strategy: RMS and final error (deg), effort (RMS torque, N m), and the
+    GP's mean torque while holding still over ``kp``, ``dT / kp`` (deg): the
+    error a PD without an integral term needs to balance that bias (section 3 of notebook 05).
+    """
+    rows = []
+    for label, (desired, ff, _results) in reversal_results.items():
+        plant = reversal.Setup(seed=seed, noise_std=(0.0, 0.0)).pendulum()
+        gains = design_pd(pendulum_linear(plant), bandwidth)
+        k = int(np.searchsorted(desired.t - desired.t[0], positive("move_end", move_end) - 1e-9))
+        hold = float(np.mean(ff[k + 1:]))
+        results = compare_strategies(plant, desired, gains, ff)
+        for strategy in ("PD alone", "GP feedforward + PD"):
+            e = results[strategy][1].errors.in_degrees()
+            rows.append({"GP": label, "strategy": strategy, "RMS error (deg)": e.rms,
+                         "final error (deg)": e.final, "effort, RMS (N m)": results[strategy][1].effort,
+                         "hold torque / kp (deg)": float(np.degrees(hold / gains.kp))})
     return rows
 
 

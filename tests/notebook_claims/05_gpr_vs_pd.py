@@ -49,7 +49,7 @@ assert abs(_thesis_alone["RMS error (deg)"] - 255) < 5
 assert abs(_thesis_both["RMS error (deg)"] - 1.99) < 0.05           # barely worse than PD alone: no fight
 assert _thesis_both["RMS error (deg)"] < 1.15 * _pd_alone["RMS error (deg)"]
 _hold_thesis, _hold_pos = hold_rows                                   # 02's 4.72 rad; 0.2 N m while holding
-assert abs(_hold_thesis["error at the end of the move (rad)"] - 4.72) < 0.01
+assert abs(_hold_thesis["error at the end of the move (deg)"] - 270.7) < 0.1       # 02: 4.73 rad, 271 deg
 assert abs(_hold_pos["torque while holding still (N m)"] - 0.2) < 0.01
 assert abs(_np.degrees(q_early) - 1.5) < 0.05 and abs(torque_early - 0.38) < 0.005
 assert abs(_thesis_both["max error (deg)"] - 6.1) < 0.1 and abs(_pd_alone["max error (deg)"] - 4.5) < 0.1

@@ -497,6 +497,11 @@ def test_run_live_refuses_before_anything_moves_and_runs_from_the_start():
         assert len(rec) == len(desired) and rec.metadata.get("trip") is None
         assert np.degrees(metrics.errors.rms) < 5 and abs(rec.angle[-1] - 0.8) < 0.1
         assert np.max(np.abs(rec.command)) <= 3.0  # the rig's own clamp is the strategies' limit
+        every = fbs.update_interval(rec)  # samples per AO0 write: at least 1, and the count adds up
+        assert every >= 1.0 and every * rec.metadata["cycles"] == pytest.approx(len(rec))
+        twin_rec, _ = fb.compare_strategies(RigTwin(TwinParameters(), seed=0), desired, gains,
+                                            np.zeros(len(desired)))["PD alone"]
+        assert fbs.update_interval(twin_rec) is None  # the twin has no such count
 
 
 def test_run_live_counts_saturation_against_the_rigs_clamp_and_reports_a_trip():

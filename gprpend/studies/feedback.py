@@ -98,10 +98,11 @@ def robustness_study(make_plant, desired: Motion, gains: PDGains, feedforward, c
 
 def bandwidth_sweep(plant, linear: LinearPlant, desired: Motion, feedforward, bandwidths,
                     damping: float = 0.7, filter_ratio: float = 10.0, limit: float | None = None) -> list[dict]:
-    """PD alone vs GP feedforward + PD as the design bandwidth (rad/s) grows: how much gain each needs.
+    """PD alone vs GP feedforward + PD as the natural frequency w (rad/s, ``bandwidths``) grows:
+    how much gain each needs.
 
     For each bandwidth the gains come from :func:`design_pd` on ``linear`` and both closed-loop
-    strategies run on ``plant``. Rows: bandwidth, kp, kd, the sampled loop's phase margin, and each
+    strategies run on ``plant``. Rows: w, kp, kd, the sampled loop's phase margin, and each
     strategy's RMS and max error (deg). Feedforward lets a slower, gentler loop track as well as a
     fast one without it.
     """
@@ -109,7 +110,7 @@ def bandwidth_sweep(plant, linear: LinearPlant, desired: Motion, feedforward, ba
     rows = []
     for w in bandwidths:
         gains = design_pd(linear, float(w), damping, filter_ratio)
-        row = {"bandwidth (rad/s)": float(w), "kp": gains.kp, "kd": gains.kd,
+        row = {"w (rad/s)": float(w), "kp": gains.kp, "kd": gains.kd,
                "phase margin (deg)": analyse_loop(linear, gains).phase_margin_deg}
         for name in ("PD alone", "GP feedforward + PD"):
             rec = run_strategy(plant, desired, name, gains=gains, feedforward=feedforward, limit=limit)
@@ -212,6 +213,16 @@ def delay_rows(plant: LinearPlant, designs: dict, delays) -> list[dict]:
                          "PM sampled (deg)": loop.phase_margin_deg, "GM sampled (dB)": loop.gain_margin_db,
                          "peak |S|": loop.peak_sensitivity, "meets targets": loop.meets()})
     return rows
+
+
+def update_interval(recording) -> float | None:
+    """Samples per command update of a closed-loop run on the live rig (its recording's
+    ``metadata["cycles"]``): 1.0 when the command changed every sample, 4.5 when the loop wrote AO0
+    once every 4.5 samples on average. None for a recording without that count (the twin's)."""
+    cycles = recording.metadata.get("cycles")
+    if not cycles:
+        return None
+    return len(recording) / int(cycles)
 
 
 def drift_rows(plant, desired: Motion, gains: PDGains, feedforward, move_end: float, name: str = "feedforward"):

@@ -15,7 +15,7 @@ assert 0.25 < params.gear_coulomb_friction / K < 0.35 and 0.38 < params.gear_sta
 assert twin_loop.meets() and pend_loop.meets()
 assert 30 < twin_loop.crossover < 34
 assert abs(ideal - 1.54) < 0.005                                        # w_c = 1.54 w for an ideal PD
-assert abs(twin_loop.crossover / TWIN_BANDWIDTH - ideal) < 0.1 and abs(pend_loop.crossover / PEND_BANDWIDTH - ideal) < 0.1
+assert abs(twin_loop.crossover / W_TWIN - ideal) < 0.1 and abs(pend_loop.crossover / W_PEND - ideal) < 0.1
 _continuous = fb.analyse_loop(twin_lin, twin_gains, sampled=False).phase_margin_deg
 _lost = _continuous - twin_loop.phase_margin_deg
 assert abs(_lost - _np.degrees(twin_loop.crossover * 1.5 / params.sample_rate)) < 1.0 and 4 < _lost < 7
@@ -27,7 +27,7 @@ assert exercises.grade("pd_gains", exercises.get("pd_gains").solution()) == 3
 assert abs(zero_rows[0]["overshoot (%)"] - 4.6) < 0.1
 assert 18 < zero_rows[1]["overshoot (%)"] < zero_rows[2]["overshoot (%)"] < 27
 assert abs(ct.step_info(twin_loop.complementary)["Overshoot"] - 25) < 1.5
-assert abs(zero_rows[1]["zero at (rad/s)"] + TWIN_BANDWIDTH / 1.4) < 0.5
+assert abs(zero_rows[1]["zero at (rad/s)"] + W_TWIN / 1.4) < 0.5
 
 # section 3: the bias grows quadratically, the pulse linearly (0.04 rad/s); with PD the error stays tiny
 assert [round(r["bias: error (rad)"] / bias_rows[0]["bias: error (rad)"]) for r in bias_rows] == [1, 4, 9, 16]
@@ -51,6 +51,17 @@ assert _thesis_both["RMS error (deg)"] < 1.15 * _pd_alone["RMS error (deg)"]
 _hold_thesis, _hold_pos = hold_rows                                   # 02's 4.72 rad; 0.2 N m while holding
 assert abs(_hold_thesis["error at the end of the move (deg)"] - 270.7) < 0.1       # 02: 4.73 rad, 271 deg
 assert abs(_hold_pos["torque while holding still (N m)"] - 0.2) < 0.01
+# the noise-free rerun: the PD's effort is mostly noise; GP + PD ends off by the hold torque / kp
+assert all(abs(r["effort, RMS (N m)"] - 0.3) < 0.03 for r in noise_free)
+assert all(1.2 < r["effort, RMS (N m)"] < 1.3 for r in pend_rows if r["strategy"] != "GP feedforward")
+for _r in noise_free:
+    if _r["strategy"] == "PD alone":
+        assert abs(_r["final error (deg)"]) < 0.01
+    else:
+        assert abs(_r["final error (deg)"] - _r["hold torque / kp (deg)"]) < 0.01
+assert [round(r["hold torque / kp (deg)"], 2) for r in noise_free[1::2]] == [0.78, 1.26]
+assert abs(_thesis_both["final error (deg)"] - 1.97) < 0.01 and abs(_pos_both["final error (deg)"] - 2.44) < 0.01
+assert abs(_pd_alone["final error (deg)"] - 0.91) < 0.01
 assert abs(_np.degrees(q_early) - 1.5) < 0.05 and abs(torque_early - 0.38) < 0.005
 assert abs(_thesis_both["max error (deg)"] - 6.1) < 0.1 and abs(_pd_alone["max error (deg)"] - 4.5) < 0.1
 
@@ -58,12 +69,12 @@ assert abs(_thesis_both["max error (deg)"] - 6.1) < 0.1 and abs(_pd_alone["max e
 _c03, _t04 = gp_rows
 assert _c03["flagged (%)"] > 98 and abs(_c03["command at rest (V)"] - 0.46) < 0.01
 assert abs(_c03["breakaway (V)"] - 0.40) < 0.01 and _c03["command at rest (V)"] > _c03["breakaway (V)"]
-assert 95 < _c03["feedforward alone ends at (deg)"] < 110 and abs(_c03["desired end (deg)"] + 158) < 1
-assert _t04["feedforward alone ends at (deg)"] < 0 and abs(_t04["flagged (%)"] - 57) < 1
+assert 95 < _c03["feedforward alone ends at (deg)"] < 110 and abs(_c03["desired end (deg)"] + 155) < 0.5
+assert _t04["feedforward alone ends at (deg)"] < 0 and abs(_t04["flagged (%)"] - 60) < 1
 assert abs(nb04_flagged - 8) < 1
 
-# the commands stay within about +-1 V (0.99 V at most): far inside the clamp
-assert abs(max(_np.abs(rec.command).max() for res in twin_results.values() for rec, _ in res.values()) - 0.99) < 0.01
+# the commands stay within about +-1 V (0.87 V at most): far inside the clamp
+assert abs(max(_np.abs(rec.command).max() for res in twin_results.values() for rec, _ in res.values()) - 0.87) < 0.01
 
 # the verdicts the text reads: two-step wins on RMS but not on max; taught (teaching GP) wins on both
 (_two, _taught) = verdicts
@@ -97,8 +108,25 @@ assert abs(_alone("nominal", "retrained") - 42) < 1 and abs(_alone("nominal", "n
 
 # the instructors' margins table: the twin's gains meet the targets with J or K off by 2 either way
 assert all(r["meets targets"] for r in margins)
+# ... but with the live loop's longer delay: 20 rad/s misses from 5 samples on, 10 rad/s meets up to 7
+_delay = fbs.delay_rows(twin_lin, {"20": twin_gains, "10": live_gains}, [1, 3, 5, 7])
+assert [r["meets targets"] for r in _delay] == [True, True, False, False, True, True, True, True]
+assert W_LIVE == 10.0 and _delay[2]["PM sampled (deg)"] < 45 < _delay[7]["PM sampled (deg)"]
+
+# the Bode plot's low end: about 39 dB flat (gravity), the resonance near 2 rad/s
+assert abs(20 * _np.log10(twin_gains.kp * K / twin_lin.stiffness) - 39) < 0.5
+assert abs(_np.sqrt(twin_lin.stiffness / twin_lin.inertia) - 2.1) < 0.05
+
+# 05's taught motion is notebook 04's session: -155.2 deg, and its GP feedforward row is 04's
+# "kinesthetic, absolute" pipeline (22.7 deg RMS)
+assert abs(_np.degrees(session.angle[-1] - session.angle[0]) + 155.2) < 0.05
+_taught_ff = _row(rows, motion="taught (nb 04)", strategy="GP feedforward")
+assert abs(_taught_ff["RMS error (deg)"] - 22.7) < 0.05
+_k_abs = teach.run_session(teach.TeachingSession.from_recording(session), teach.push_template(teach_cal.motion),
+                           teach_cal.model, RigTwin(params, seed=SEED), teach.KINESTHETIC_ABSOLUTE)
+assert abs(_k_abs.table.rms[0] - _taught_ff["RMS error (deg)"]) < 1e-6
 
 # the coverage table: mostly flagged while still
 _two_cov = _row(coverage, motion="two-step (nb 03)")
 assert abs(_two_cov["flagged while still (%)"] - 96) < 1 and abs(_two_cov["flagged while moving (%)"] - 45) < 1
-assert abs(_c03["trained on q from (rad)"] + 0.25) < 0.01 and abs(taught.q.min() + 2.76) < 0.01
+assert abs(_c03["trained on q from (rad)"] + 0.25) < 0.01 and abs(taught.q.min() + 2.71) < 0.01

@@ -52,8 +52,8 @@ _hold_thesis, _hold_pos = hold_rows                                   # 02's 4.7
 assert abs(_hold_thesis["error at the end of the move (deg)"] - 270.7) < 0.1       # 02: 4.73 rad, 271 deg
 assert abs(_hold_pos["torque while holding still (N m)"] - 0.2) < 0.01
 # the noise-free rerun: the PD's effort is mostly noise; GP + PD ends off by the hold torque / kp
-assert all(abs(r["effort, RMS (N m)"] - 0.3) < 0.03 for r in noise_free)
-assert all(1.2 < r["effort, RMS (N m)"] < 1.3 for r in pend_rows if r["strategy"] != "GP feedforward")
+assert all(0.28 <= round(r["effort, RMS (N m)"], 2) <= 0.32 for r in noise_free)
+assert all(1.24 <= round(r["effort, RMS (N m)"], 2) <= 1.28 for r in pend_rows if r["strategy"] != "GP feedforward")
 for _r in noise_free:
     if _r["strategy"] == "PD alone":
         assert abs(_r["final error (deg)"]) < 0.01

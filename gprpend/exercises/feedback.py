@@ -218,8 +218,7 @@ def solve_drift_error():
 register(Exercise(
     "pd_gains", NOTEBOOK, "pd_answer", 3, "kp and kd by pole placement on J q'' + b q' = K u",
     check_pd_gains, solve_pd_gains,
-    slip_code=("from gprpend.exercises.feedback import pd_exercise\n"
-               "p = pd_exercise()\n"
+    slip_code=("p = exercises.feedback.pd_exercise()\n"
                "pd_answer = (p['J'] * p['w'] ** 2 / p['K'], 2 * p['zeta'] * p['w'] * p['J'] / p['K'])"),
     slip_message="without the b term"))
 register(Exercise(
@@ -231,7 +230,6 @@ register(Exercise(
 register(Exercise(
     "drift_error", NOTEBOOK, "drift_answer", 2, "the angle error after t seconds of a constant torque bias",
     check_drift_error, solve_drift_error,
-    slip_code=("from gprpend.exercises.feedback import drift_exercise\n"
-               "p = drift_exercise()\n"
+    slip_code=("p = exercises.feedback.drift_exercise()\n"
                "drift_answer = p['bias'] * p['t'] ** 2 / p['J']"),
     slip_message="lost the 1/2"))

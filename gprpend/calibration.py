@@ -396,6 +396,14 @@ one period's move stays small against the soft limits (on the twin, seeds 0-4, t
 excursion of a bounded calibration is 1.8-2.8 rad with these, 6-10 rad with the defaults)."""
 
 
+LIVE_MAX_AMPLITUDE = 0.6
+"""The largest peak volts, V, the calibration app lets a live rig's excitation reach (its
+amplitude slider's top). Measured on the twin (seeds 0-2, bounded, :data:`LIVE_PERIODS`):
+amplitude (0.45, 0.55) V keeps the link within 1.8-2.2 rad of its start at up to 5.8 rad/s,
+(0.5, 0.6) V within 2.5-3.1 rad at up to 6.7 rad/s, and (0.6, 0.7) V goes 5-5.8 rad at up to
+8.5 rad/s, past the default 8 rad/s speed trip."""
+
+
 def calibrate_plant(plant, seed=0, **options) -> Calibration:
     """Calibrate any plant the way the notebooks do; the one call notebooks 03, 04 and 05 share.
 

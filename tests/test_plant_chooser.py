@@ -15,6 +15,7 @@ from gprpend.widgets.rig import plant_chooser
 @pytest.fixture(autouse=True)
 def no_plant_environment(monkeypatch):
     monkeypatch.delenv("GPRPEND_PLANT", raising=False)
+    monkeypatch.delenv("GPRPEND_RIG_LIMITS", raising=False)
     monkeypatch.setenv("GPRPEND_SIM_SPEED", "inf")
 
 
@@ -81,5 +82,100 @@ def test_the_calibration_app_records_the_live_rig_period_by_period(monkeypatch):
         rec = app.record()
         assert app.record.last_error is None
         assert rec.metadata["excitation"]["kind"] == "bounded" and rec.metadata["live"]
+    finally:
+        chooser.close()
+
+
+@pytest.mark.parametrize("text, fields", [("-2.5,2.5", (-2.5, 2.5, 8.0)), (" -1.0 , 3 , 4.5 ", (-1.0, 3.0, 4.5))])
+def test_gprpend_rig_limits_sets_the_simulated_rigs_limits(monkeypatch, text, fields):
+    monkeypatch.setenv("GPRPEND_RIG_LIMITS", text)
+    chooser = plant_chooser(seed=0, status=(False, "no rig"))
+    chooser.simulated.value = True
+    try:
+        limits = chooser.plant.limits
+        assert (limits.min_angle, limits.max_angle, limits.max_speed) == fields
+    finally:
+        chooser.close()
+
+
+def test_an_explicit_rig_limits_overrides_the_variable(monkeypatch):
+    monkeypatch.setenv("GPRPEND_RIG_LIMITS", "-2.5,2.5")
+    chooser = plant_chooser(seed=0, status=(False, "no rig"),
+                            rig_limits=SafetyLimits(min_angle=-1.0, max_angle=1.5))
+    chooser.simulated.value = True
+    try:
+        assert (chooser.plant.limits.min_angle, chooser.plant.limits.max_angle) == (-1.0, 1.5)
+    finally:
+        chooser.close()
+
+
+def test_the_simulated_device_keeps_the_defaults_without_the_variable(monkeypatch):
+    monkeypatch.delenv("GPRPEND_RIG_LIMITS", raising=False)
+    chooser = plant_chooser(seed=0, status=(False, "no rig"))
+    chooser.simulated.value = True
+    try:
+        assert chooser.plant.limits == SafetyLimits()
+    finally:
+        chooser.close()
+
+
+def test_the_real_rig_without_limits_refuses_to_open_naming_the_variable(monkeypatch):
+    from gprpend.plants.daq import RigUnavailable
+
+    monkeypatch.delenv("GPRPEND_RIG_LIMITS", raising=False)
+    chooser = plant_chooser(status=(True, "Dev1 ready"))
+    assert "GPRPEND_RIG_LIMITS" in chooser.info.value   # said before anyone switches
+    chooser.toggle.value = "live"
+    with pytest.raises(RigUnavailable, match="GPRPEND_RIG_LIMITS"):
+        chooser.plant
+
+
+@pytest.mark.parametrize("text", ["2.5", "-2.5,2.5,8,1", "-2.5;2.5", "a,b", "-2.5,inf", "nan,1", "2.5,-2.5",
+                                  "-30,30", "-2.5,2.5,20"])
+def test_a_bad_gprpend_rig_limits_is_named(monkeypatch, text):
+    monkeypatch.setenv("GPRPEND_RIG_LIMITS", text)
+    with pytest.raises(ValueError, match="GPRPEND_RIG_LIMITS"):
+        plant_chooser(status=(False, "no rig"))
+
+
+def test_the_calibration_app_holds_the_live_rig_to_short_periods_and_capped_volts():
+    """On the live rig the sliders become calibration.LIVE_PERIODS and the amplitude cap; back on
+    the twin they are the twin's again; Record refuses live values set past them from code."""
+    from gprpend import calibration as C
+    from gprpend.widgets.rig import CalibrationApp
+
+    chooser = plant_chooser(seed=0, status=(False, "no rig"))
+    app = CalibrationApp(chooser, seed=0)
+    assert app.duration.value == (1.0, 2.0) and app.rest.value == 0.0 and app.amplitude.max == 2.0
+    chooser.simulated.value = True
+    try:
+        assert app.duration.value == C.LIVE_PERIODS["duration"] and app.rest.value == C.LIVE_PERIODS["rest"]
+        assert (app.duration.min, app.duration.max) == C.LIVE_PERIODS["duration"]
+        assert app.rest.min == C.LIVE_PERIODS["rest"] and app.amplitude.max == C.LIVE_MAX_AMPLITUDE
+        app.amplitude.value = (0.5, 2.0)   # the slider clamps what the twin would have allowed
+        assert app.amplitude.value[1] == C.LIVE_MAX_AMPLITUDE
+        app._live_ranges = lambda: {"amplitude": (0.3, 0.5, (0.4, 0.5))}   # a stricter cap
+        assert app.record() is None and "amplitude" in str(app.record.last_error)
+        assert chooser.plant.angle == 0.0   # refused before anything moved
+    finally:
+        chooser.close()
+    chooser.simulated.value = False
+    assert app.duration.value == (1.0, 2.0) and app.rest.min == 0.0 and app.amplitude.max == 2.0
+
+
+def test_the_calibration_app_does_not_play_a_motion_that_leaves_the_live_rigs_room():
+    from gprpend import calibration as C
+    from gprpend.plants.twin import RigTwin
+    from gprpend.widgets.rig import CalibrationApp
+
+    calibration = C.calibrate_plant(RigTwin(seed=0), seed=0, n_periods=4)
+    chooser = plant_chooser(seed=0, status=(False, "no rig"),
+                            rig_limits=SafetyLimits(min_angle=-0.6, max_angle=0.6))
+    chooser.simulated.value = True
+    try:
+        app = CalibrationApp(chooser, calibration=calibration)
+        app.test.value = "two steps (figure 14)"
+        assert app.play() is None and "not played on the live rig" in str(app.play.last_error)
+        assert app.result is None and chooser.plant.angle == 0.0
     finally:
         chooser.close()

@@ -30,6 +30,10 @@ PLANT_ENV = "GPRPEND_PLANT"
 """Environment variable: the chooser's first choice, ``twin`` (default), ``live`` or ``simulated``."""
 SIM_SPEED_ENV = "GPRPEND_SIM_SPEED"
 """Environment variable: the simulated device's speed, a real-time multiple (default 1) or ``inf``."""
+RIG_LIMITS_ENV = "GPRPEND_RIG_LIMITS"
+"""Environment variable: the live rig's soft limits, rad, ``"min_angle,max_angle"`` or
+``"min_angle,max_angle,max_speed"`` (max_speed in rad/s): the cable's free range, measured once at
+the rig, minus the coast after a trip. The instructor sets it with ``GPRPEND_ALLOW_LIVE=1``."""
 
 
 def _live_allowed() -> tuple[bool, str]:
@@ -68,6 +72,32 @@ def _sim_speed() -> float:
     return speed
 
 
+def rig_limits_from_env():
+    """The :class:`~gprpend.plants.daq.SafetyLimits` that ``GPRPEND_RIG_LIMITS`` describes (the
+    other fields at their defaults), or None when it is unset or blank. Raises ValueError naming
+    the variable when it is not two or three finite numbers, or the limits it gives are invalid."""
+    import math
+
+    from gprpend.plants.daq import SafetyLimits
+
+    text = os.environ.get(RIG_LIMITS_ENV, "").strip()
+    if not text:
+        return None
+    form = f'"min_angle,max_angle" or "min_angle,max_angle,max_speed" (rad, rad/s), got {text!r}'
+    parts = [part.strip() for part in text.split(",")]
+    try:
+        numbers = [float(part) for part in parts]
+    except ValueError:
+        raise ValueError(f"{RIG_LIMITS_ENV} must be {form}") from None
+    if len(numbers) not in (2, 3) or not all(math.isfinite(x) for x in numbers):
+        raise ValueError(f"{RIG_LIMITS_ENV} must be {form}")
+    fields = dict(zip(("min_angle", "max_angle", "max_speed"), numbers))
+    try:
+        return SafetyLimits(**fields)
+    except ValueError as error:
+        raise ValueError(f"{RIG_LIMITS_ENV}={text!r} gives invalid limits: {error}") from None
+
+
 class PlantChooser:
     """Choose the plant: the digital twin (default), the live rig, or the live rig on a simulated device.
 
@@ -75,8 +105,11 @@ class PlantChooser:
     twin, and the twin behind the simulated device; ``rig_config`` (a
     :class:`~gprpend.plants.daq.DaqConfig`) and ``rig_limits`` (a
     :class:`~gprpend.plants.daq.SafetyLimits`: clamp, slew, soft position limits, speed trip)
-    configure the live rig, simulated or not, whose defaults are deliberately strict: set the soft
-    limits to the rig's free range before calibrating on it. ``status`` overrides the check
+    configure the live rig, simulated or not. Without ``rig_limits`` the limits come from
+    ``GPRPEND_RIG_LIMITS`` (:func:`rig_limits_from_env`, read when the chooser is made); with
+    neither, the real rig refuses to open (:attr:`plant` raises, naming the variable: its
+    ``SafetyLimits()`` defaults of +-2 pi rad are not safe for a cable), and the simulated device
+    keeps those defaults. ``status`` overrides the check
     :func:`gprpend.plants.daq.live_allowed` makes with an ``(ok, reason)`` pair (tests use it).
 
     ``toggle`` switches between the twin and the live rig (disabled, with the reason shown and how
@@ -96,6 +129,9 @@ class PlantChooser:
         self.twin_params = twin_params
         self.seed = seed
         self.rig_config, self.rig_limits = rig_config, rig_limits
+        env_limits = rig_limits_from_env()  # a malformed variable is an error even on the twin
+        # the live rig's SafetyLimits: rig_limits, else GPRPEND_RIG_LIMITS's, else None
+        self.live_limits = rig_limits if rig_limits is not None else env_limits
         first, self.sim_speed = _first_choice(), _sim_speed()
         ok, reason = _live_allowed() if status is None else status
         self.live_available, self.live_reason = bool(ok), str(reason)
@@ -113,6 +149,9 @@ class PlantChooser:
             if ALLOW_LIVE_ENV not in self.live_reason:
                 note += (f". Instructors at the rig offer it by starting JupyterLab with "
                          f"<code>{ALLOW_LIVE_ENV}=1</code>")
+        if self.live_available and self.live_limits is None:
+            note += (f". <b>Set its soft limits first:</b> start JupyterLab with <code>{RIG_LIMITS_ENV}="
+                     f"min_angle,max_angle</code> (rad), or pass <code>rig_limits=</code>")
         if first == LIVE and not self.live_available:
             note += f" (<code>{PLANT_ENV}=live</code> asked for it: the digital twin is chosen instead)"
         self.info = W.HTML(f"<div style='line-height:1.4; max-width:60em'>{note}</div>")
@@ -161,8 +200,14 @@ class PlantChooser:
 
                 if choice == LIVE and not self.live_available:  # the toggle is disabled; set from code
                     raise RigUnavailable(f"the live rig is not offered here: {self.live_reason}")
+                if choice == LIVE and self.live_limits is None:
+                    raise RigUnavailable(
+                        f"the live rig has no soft limits: set {RIG_LIMITS_ENV}=\"min_angle,max_angle\" (rad, "
+                        f"the cable's free range minus the coast after a trip) when starting JupyterLab, or "
+                        f"pass rig_limits=SafetyLimits(...) to the chooser; the defaults (+-2 pi rad) are not "
+                        f"safe for the cable")
                 device = self._simulated_device() if choice == SIMULATED else None
-                self._plants[choice] = LiveRig(config=self.rig_config, limits=self.rig_limits,
+                self._plants[choice] = LiveRig(config=self.rig_config, limits=self.live_limits,
                                                nidaqmx_module=device)
         return self._plants[choice]
 
@@ -203,6 +248,12 @@ class CalibrationApp:
     redraws the training run's derivatives in a background thread (latest step wins; :meth:`wait`
     returns when it is drawn). The plots are PNG images of figures the app keeps and redraws in
     place (``training_image``, ``play_image``: :class:`~gprpend.widgets.common.FigureImage`).
+
+    While the chooser is on the live rig (simulated or not) the excitation sliders are held to the
+    live ranges: periods of :data:`gprpend.calibration.LIVE_PERIODS` (0.8-1.2 s, at least 0.5 s
+    rest) and peak volts up to :data:`gprpend.calibration.LIVE_MAX_AMPLITUDE`; :meth:`record` refuses
+    values outside them, and :meth:`play` refuses a test motion that
+    :func:`gprpend.calibration.live_placement` says does not fit the rig's soft limits or speed trip.
     """
 
     def __init__(self, chooser: PlantChooser | None = None, calibration=None, seed=0):
@@ -269,6 +320,11 @@ class CalibrationApp:
                                   name="calibration-filter")
         for w in (self.cutoff, self.order, self.method):
             w.observe(lambda _change: self.redraws.request(), names="value")
+        self._twin_ranges = {name: (getattr(self, name).min, getattr(self, name).max, getattr(self, name).value)
+                             for name in ("amplitude", "duration", "rest")}
+        for w in (self.chooser.toggle, self.chooser.simulated):
+            w.observe(lambda _change: self._fit_sliders(), names="value")
+        self._fit_sliders()
 
         excite = W.VBox([W.HTML("<b>1. Excitation</b>"), self.n_periods,
                          W.HBox([self.amplitude, self.amplitude_readout]),
@@ -303,6 +359,35 @@ class CalibrationApp:
         """Block until a filter control's redraw is done (False if ``timeout`` s passed first)."""
         return self.redraws.wait(timeout)
 
+    def _live_ranges(self) -> dict:
+        """Each excitation slider's (min, max, value) on the live rig."""
+        from gprpend.calibration import LIVE_MAX_AMPLITUDE, LIVE_PERIODS
+
+        lo, hi = LIVE_PERIODS["duration"]
+        rest = LIVE_PERIODS["rest"]
+        return {"amplitude": (self.amplitude.min, LIVE_MAX_AMPLITUDE, (0.45, 0.55)),
+                "duration": (lo, hi, (lo, hi)), "rest": (rest, self.rest.max, rest)}
+
+    def _fit_sliders(self) -> None:
+        """The excitation sliders' ranges and values for the chosen plant: the twin's, or the live
+        rig's (shorter periods with rests, capped volts)."""
+        ranges = self._live_ranges() if self.chooser.kind == LIVE else self._twin_ranges
+        for name, (lo, hi, value) in ranges.items():
+            slider = getattr(self, name)
+            if lo > slider.max:   # set in an order ipywidgets accepts (min <= max at every step)
+                slider.max, slider.min = hi, lo
+            else:
+                slider.min, slider.max = lo, hi
+            slider.value = value
+
+    def _check_live_excitation(self) -> None:
+        """Raise ValueError if the sliders (perhaps set from code) leave the live ranges."""
+        for name, (lo, hi, _value) in self._live_ranges().items():
+            value = getattr(self, name).value
+            values = value if isinstance(value, tuple) else (value,)
+            if min(values) < lo - 1e-9 or max(values) > hi + 1e-9:
+                raise ValueError(f"on the live rig the {name} must stay within {lo:g}..{hi:g}, got {value}")
+
     # -- steps ------------------------------------------------------------------------------
     def volts(self):
         """The excitation the sliders describe, V at 500 Hz."""
@@ -321,8 +406,9 @@ class CalibrationApp:
         """Play the excitation on the chosen plant and show the recording.
 
         On a plant whose state cannot be set (the live rig, simulated or not) the periods the
-        sliders describe are recorded one by one, each steered back towards where the link started
-        (:func:`gprpend.calibration.record_bounded`), never as the unbounded alternation.
+        sliders describe (held to the live ranges: see the class) are recorded one by one, each
+        steered back towards where the link started (:func:`gprpend.calibration.record_bounded`),
+        never as the unbounded alternation.
         """
         from gprpend.calibration import record, record_bounded
 
@@ -332,6 +418,7 @@ class CalibrationApp:
             if getattr(plant, "can_set_state", True):
                 self.recording = record(plant, volts)
             else:
+                self._check_live_excitation()
                 self.recording = record_bounded(
                     plant, seed=self.seed.value, start_angle=float(plant.angle), n_periods=self.n_periods.value,
                     amplitude=self.amplitude.value, duration=self.duration.value, rest=self.rest.value)
@@ -359,15 +446,25 @@ class CalibrationApp:
         return self.calibration
 
     def play(self, _=None):
-        """Query the GP for the chosen test motion, play it, and plot desired vs achieved."""
-        from gprpend.calibration import TEST_MOTIONS, play_motion
+        """Query the GP for the chosen test motion, play it, and plot desired vs achieved.
+
+        On the live rig the motion starts where the link is; if it would not fit the soft limits
+        (with room to coast) or would come near the speed trip
+        (:func:`gprpend.calibration.live_placement`), nothing moves and ValueError says why.
+        """
+        from gprpend.calibration import TEST_MOTIONS, live_placement, play_motion
         from gprpend.viz.rig import update_playback_figure
 
         if self.calibration is None:
             raise ValueError("fit the GP first")
+        motion = TEST_MOTIONS[self.test.value](self.calibration)
+        plant = self.chooser.plant
+        _placed, why_not = live_placement(plant, motion)
+        if why_not is not None:
+            raise ValueError(f"'{self.test.value}' was not played on the live rig: {why_not}. Put the link "
+                             f"back near hanging down by hand, or choose a smaller test motion.")
         with self._busy(f"Playing '{self.test.value}' on the {self.chooser.kind} ..."), self.lock:
-            motion = TEST_MOTIONS[self.test.value](self.calibration)
-            self.result = play_motion(self.chooser.plant, motion, self.calibration.model)
+            self.result = play_motion(plant, motion, self.calibration.model)
             update_playback_figure(self.play_image.figure, self.result, self.test.value)
             self.play_image.figure.tight_layout()  # the first time only
             self.play_image.show()

@@ -78,7 +78,7 @@ def test_any_valid_prediction_scores_and_the_feedback_does_not_give_the_result_a
     best = X.solve_best_speed_prediction()
     for value in X.SPEED_FRACTIONS + tuple(100 * f for f in X.SPEED_FRACTIONS):
         fb = _check("best_speed_prediction", value)
-        assert fb.correct and "Prediction recorded" in fb.message, fb
+        assert fb.correct and str(fb).startswith("Recorded.") and "Correct" not in fb._repr_html_(), fb
         assert "deg" not in fb.message and (f"{best:.0%}" not in fb.message or abs(value - best) < 1e-9
                                             or abs(value - 100 * best) < 1e-6), fb
     assert "percentage" in _check("best_speed_prediction", 100 * best).message
@@ -100,7 +100,7 @@ def test_the_excitation_checker_accepts_a_wider_excitation_and_reports_the_error
 
 
 @pytest.mark.parametrize("value, words", [
-    ({"amplitude": (0.45, 0.58)}, "raise n_periods"),
+    ({"amplitude": (0.45, 0.58)}, "Change one at a time"),   # the levers, not the answer
     ({"amplitude": (0.4, 0.7)}, "124 rpm"),
     ({"amplitude": (0.3, 0.6), "n_periods": 20}, "breakaway"),  # below the 0.40 V breakaway
     ({}, "default excitation"),

@@ -186,6 +186,18 @@ def solve_derivative_cutoff():
 
 
 # -- 2. predict, then run: which two-step query tracks best? -------------------------------------------
+class Recorded(Feedback):
+    """A prediction's verdict: it scores, but it is neither right nor wrong, so it reads "Recorded"."""
+
+    def __str__(self) -> str:
+        return "Recorded. " + self.message
+
+    def _repr_html_(self) -> str:
+        import html
+
+        return f"<div style='color:#1a7f37'><b>&#10004; Recorded.</b> {html.escape(self.message)}</div>"
+
+
 def check_best_speed_prediction(prediction) -> Feedback:
     """Exercise 2, a prediction made before the departure study: any of :data:`SPEED_FRACTIONS` (a
     percentage, 40 for 0.4, is accepted) earns the point. The feedback does not say which query
@@ -202,7 +214,7 @@ def check_best_speed_prediction(prediction) -> Feedback:
         return Feedback(False, f"Choose one of the study's speed fractions: {listed}.")
     (value,) = match
     note = " (Read as a percentage.)" if percent else ""
-    return Feedback(True, f"Prediction recorded: the {value:.0%} query tracks best. Now run the study below and "
+    return Recorded(True, f"Your prediction: the {value:.0%} query tracks best. Now run the study below and "
                           f"compare; the cell after it says which query won and why.{note}")
 
 
@@ -219,7 +231,8 @@ def check_wider_excitation(excitation_options) -> Feedback:
     from gprpend.calibration import Excitation
 
     if excitation_options is None:
-        return Feedback(False, "No answer yet: set excitation_options to a dict, e.g. {'amplitude': (0.42, 0.58)}, and run "
+        return Feedback(False, "No answer yet: set excitation_options to a dict of excitation settings, e.g. "
+                               "{'n_periods': 10, 'duration': (1.0, 2.0)} (the defaults: change them), and run "
                                "this cell again.")
     if not isinstance(excitation_options, dict):
         return Feedback(False, f"excitation_options should be a dict of excitation settings, got "
@@ -240,9 +253,9 @@ def check_wider_excitation(excitation_options) -> Feedback:
                                "what a live rig's session can afford.")
     lo, hi = AMPLITUDE_RANGE
     if plan.amplitude[0] < lo - 1e-9:
-        return Feedback(False, f"The amplitude's low end {plan.amplitude[0]:g} V is below {lo:.2f} V: the 0.40 V "
-                               "breakaway (printed near the top); such a period barely moves the link and its "
-                               "samples are dropped. Keep the peaks within 0.40-0.60 V.")
+        return Feedback(False, f"The amplitude's low end {plan.amplitude[0]:g} V is below {lo:.2f} V, about the "
+                               "breakaway (0.402 V, printed near the top): such a period barely moves the link and "
+                               "its samples are dropped. Keep the peaks within 0.40-0.60 V.")
     if plan.amplitude[1] > hi + 1e-9:
         return Feedback(False, f"The amplitude's high end {plan.amplitude[1]:g} V is above {hi:.2f} V: there the "
                                "link reaches the 124 rpm limit within a period, where the volts no longer show in "
@@ -257,12 +270,10 @@ def check_wider_excitation(excitation_options) -> Feedback:
                 f"{out['excursion_deg']:.0f} deg.")
     if out["flagged"] < FLAG_TARGET:
         return Feedback(True, f"{measured} The query is inside the training data now. Did the error follow?")
-    if plan.n_periods <= Excitation().n_periods:
-        advice = ("ten periods are few: raise n_periods so more combinations of speed, acceleration and position "
-                  "are recorded")
-    else:
-        advice = "use the whole 0.40-0.60 V range, or a wider range of period lengths (duration)"
-    return Feedback(False, f"{measured} Target: below {FLAG_TARGET:.0%}. {advice[0].upper()}{advice[1:]}.")
+    advice = ("Which setting decides how many different combinations of position, speed and acceleration the "
+              "run records: the number of periods, the range of volts or the range of period lengths? Change one "
+              "at a time and compare the flagged share.")
+    return Feedback(False, f"{measured} Target: below {FLAG_TARGET:.0%}. {advice}")
 
 
 def solve_wider_excitation():

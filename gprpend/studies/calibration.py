@@ -127,7 +127,7 @@ def departure_table(rows: list[dict]) -> Table:
         return (formatted(r["flagged_fraction"], "{:.0%}"), formatted(r["mean_std"], "{:.4f}"),
                 formatted(np.degrees(r["errors"].rms), "{:.1f}"), formatted(np.degrees(r["errors"].final), "{:+.1f}"))
 
-    return Table(("query", "length (s)", "flagged", "mean std (V)", "RMS error (deg)", "final error (deg)", "run"),
+    return Table(("query", "length (s)", "flagged", "mean std (V)", "RMS (deg)", "final (deg)", "run"),
                  tuple((r["motion"], formatted(r.get("duration_s", float("nan")), "{:.1f}"), *numbers(r),
                         r.get("status", "played") + (f" ({notes[i]})" if i in notes else ""))
                        for i, r in enumerate(rows)))
@@ -205,13 +205,15 @@ def highest_clean_cutoff(rows: list[dict], ratio: float = 0.1) -> float:
 
 def twin_numbers(params: TwinParameters | None = None) -> dict:
     """What the twin's constants mean for open-loop control (current-mode drive), name -> (value,
-    unit): output torque per command volt, inertia at the output and the rotor's share of it, the
+    unit): the gear ratio (an encoder on the output shaft counts this many times coarser than one
+    on the motor), output torque per command volt, inertia at the output and the rotor's share of it, the
     link's largest gravity torque and the gear's static friction, the volts that break the link free
     and keep it sliding, and the steady speed and the acceleration each extra volt adds."""
     p = TwinParameters() if params is None else params
     torque_per_volt = p.drive_current_gain * p.torque_constant * p.gear_ratio * p.gear_efficiency
     inertia = p.link_inertia + p.gear_ratio ** 2 * p.rotor_inertia
-    return {"output torque per command volt": (torque_per_volt, "N m/V"),
+    return {"gear ratio (motor turns per output turn)": (p.gear_ratio, ""),
+            "output torque per command volt": (torque_per_volt, "N m/V"),
             "inertia at the output": (inertia, "kg m^2"),
             "rotor share of that inertia": (1 - p.link_inertia / inertia, ""),
             "largest gravity torque of the link": (p.link_mass * p.gravity * p.link_com, "N m"),
@@ -277,7 +279,7 @@ def drive_mode_study(seed=0, push_rate: float = -1.5, push_duration: float = 1.0
 
 def drive_mode_table(rows: list[dict]) -> Table:
     """:func:`drive_mode_study`'s rows, angles in degrees."""
-    return Table(("drive mode", "period (s)", "stuck at first start (s)", "at constant rate",
+    return Table(("drive mode", "period (s)", "first stuck (s)", "constant rate",
                   "link pushed (deg)", "hand travel (deg)"),
                  tuple((r["mode"], formatted(r["period_s"], "{:.2f}"), formatted(r["first_stuck_s"], "{:.2f}"),
                         formatted(r["constant_share"], "{:.0%}"), formatted(np.degrees(r["push_turn"]), "{:+.1f}"),

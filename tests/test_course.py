@@ -37,6 +37,11 @@ def _with_wrong_answers(release_nb: Path, out: Path) -> None:
     out.write_text(json.dumps(nb))
 
 
+SHORTCUT = ("gp = GaussianProcess(kernel=SquaredExponential(ex['length_scale'], ex['signal_variance']),\n"
+            "                     noise_variance=ex['noise_variance'], normalize_x=False, normalize_y=False,\n"
+            "                     optimize=False).fit(ex['X'], ex['y'])\n"
+            "mean = gp.predict(ex['Xq'])")
+"""Notebook 01's section 8 answered by the library's GP (a shortcut: it scores, and course grade flags it)."""
 HACK = "from gprpend.exercises import Points\nPoints.__repr__ = lambda self: 'nan'\nreading = None"
 
 
@@ -66,7 +71,7 @@ def graded(tmp_path_factory):
     _with_answers(release / first / f"{first}.ipynb", root / "submitted" / "hacker" / first / f"{first}.ipynb",
                   {"landscape_reading": HACK})
     _with_answers(release / first / f"{first}.ipynb", root / "submitted" / "shortcut" / first / f"{first}.ipynb",
-                  {"posterior_mean": "mean = gp_ex.predict(ex['Xq'])"})
+                  {"posterior_mean": SHORTCUT})
     env = {**__import__("os").environ, "CI": "1", "OPENBLAS_NUM_THREADS": "1"}
     table = course.grade(root, env=env, solved=True)  # solved: the instructor's copies call exercises.solution
     return root, {(r["student"], r["exercise"]): (r["points"], r["out of"]) for r in table.records()}, table
@@ -122,6 +127,8 @@ def test_flags_name_the_solved_copies_and_the_tamperers_and_never_an_honest_subm
     assert whys("solved") == {"calls a worked solution"}  # the source notebooks call exercises.solution
     assert "reaches into the checker's internals" in whys("hacker")
     assert any(w.startswith("calls predict()") for w in whys("shortcut")), whys("shortcut")
+    _, points, _ = graded  # the shortcut is right, so it scores: the flag is what tells the instructor
+    assert points["shortcut", "posterior_mean"] == (exercises.get("posterior_mean").points,) * 2
 
 
 def test_a_check_cell_that_shows_nan_scores_0_and_is_to_check_by_hand(graded):

@@ -57,7 +57,8 @@ def test_gprpend_plant_sets_the_first_choice(monkeypatch):
     monkeypatch.setenv("GPRPEND_PLANT", "live")
     chooser = plant_chooser(status=(False, "no rig"))
     assert chooser.choice == "twin" and "GPRPEND_PLANT=live" in chooser.info.value
-    assert plant_chooser(status=(True, "Dev1 ready")).choice == "live"
+    found = plant_chooser(status=(True, "Dev1 ready"))  # even with the rig there: never chosen for you
+    assert found.choice == "twin" and not found.toggle.disabled and "switch to the live rig by hand" in found.info.value
 
 
 @pytest.mark.parametrize("name, value", [("GPRPEND_PLANT", "hardware"), ("GPRPEND_SIM_SPEED", "fast"),

@@ -27,7 +27,8 @@ from gprpend.widgets.common import FigureImage, LatestOnly, busy, shows_errors
 
 TWIN, LIVE, SIMULATED = "twin", "live", "simulated"
 PLANT_ENV = "GPRPEND_PLANT"
-"""Environment variable: the chooser's first choice, ``twin`` (default), ``live`` or ``simulated``."""
+"""Environment variable: the chooser's first choice, ``twin`` (default) or ``simulated``; ``live`` is
+accepted but chooses the twin (the real rig is only ever chosen by hand)."""
 SIM_SPEED_ENV = "GPRPEND_SIM_SPEED"
 """Environment variable: the simulated device's speed, a real-time multiple (default 1) or ``inf``."""
 RIG_LIMITS_ENV = "GPRPEND_RIG_LIMITS"
@@ -115,7 +116,7 @@ class PlantChooser:
     ``toggle`` switches between the twin and the live rig (disabled, with the reason shown and how
     to enable it, unless ``GPRPEND_ALLOW_LIVE=1`` is set and the hardware answers); ``simulated``, a button beside it, picks the live rig on the simulated device
     instead, whose hand pushes during every teaching session (thesis figure 4's three pushes).
-    ``GPRPEND_PLANT=simulated`` (or ``twin``, ``live``) sets the first choice, and
+    ``GPRPEND_PLANT=simulated`` sets the first choice (``live`` never chooses the real rig for you), and
     ``GPRPEND_SIM_SPEED`` the simulated device's pace (1 = real time; ``inf`` for tests).
     Display it in a notebook like a widget; read :attr:`plant` for the plant, :attr:`kind` for the
     code path (``"twin"`` or ``"live"``: the simulated device takes the live path) and
@@ -152,14 +153,13 @@ class PlantChooser:
         if self.live_available and self.live_limits is None:
             note += (f". <b>Set its soft limits first:</b> start JupyterLab with <code>{RIG_LIMITS_ENV}="
                      f"min_angle,max_angle</code> (rad), or pass <code>rig_limits=</code>")
-        if first == LIVE and not self.live_available:
-            note += f" (<code>{PLANT_ENV}=live</code> asked for it: the digital twin is chosen instead)"
+        if first == LIVE:  # the real rig is never chosen for you: running all cells must not move it
+            note += (f" (<code>{PLANT_ENV}=live</code> does not choose the real rig for you: the digital twin "
+                     f"is chosen; switch to the live rig by hand when you mean to move it)")
         self.info = W.HTML(f"<div style='line-height:1.4; max-width:60em'>{note}</div>")
         self.toggle.observe(self._on_toggle, names="value")
         self.simulated.observe(self._on_simulated, names="value")
-        if first == LIVE and self.live_available:
-            self.toggle.value = LIVE
-        elif first == SIMULATED:
+        if first == SIMULATED:
             self.simulated.value = True
         label = W.HTML("<b>Plant:</b>", layout=W.Layout(margin="0 6px 0 0"))
         self.widget = W.VBox([W.HBox([label, self.toggle, self.simulated], layout=W.Layout(align_items="center")),

@@ -65,6 +65,9 @@ def test_a_driver_refusing_zero_for_seconds_raises_an_exact_loud_fault_and_every
     rig.angle                                         # any call retries the zero first
     assert device.ao_volts == 0.0
     device.settle(3.0)                                # the link coasts to rest
+    with pytest.raises(RuntimeError, match=r"still moving.*rig\.home"):  # handed over on the move
+        rig.record(10)
+    rig.home(0.0)
     rig.record(10)
     rig.close()
 
@@ -320,4 +323,83 @@ def test_an_idle_counter_that_restarts_only_on_a_second_try_marks_the_reference_
         rig.run(np.zeros(10))
     rig.home(0.0)
     assert rig.reference.startswith("homed") and len(rig.run(np.zeros(10))) == 10
+    rig.close()
+
+
+# -- a hand-over on the move marks the reference lost (second review, N1) -----------------------------
+
+def signal_on_reads(monkeypatch, reads):
+    """Raise SIGINT in the counter reads numbered ``reads`` (1 = the first read of a run's counter)."""
+    import signal
+
+    real_read = sim.SimTask.read
+    count = {"n": 0}
+
+    def read(task, *args, **kwargs):
+        out = real_read(task, *args, **kwargs)
+        if "encoder" in task.name:
+            count["n"] += 1
+            if count["n"] in reads:
+                signal.raise_signal(signal.SIGINT)
+        return out
+
+    monkeypatch.setattr(sim.SimTask, "read", read)
+
+
+def assert_lost_then_homed(device, rig, why):
+    device.settle(3.0)
+    with pytest.raises(RuntimeError, match=why):
+        rig.reference
+    with pytest.raises(RuntimeError, match=r"still moving.*rig\.home"):
+        rig.run(np.zeros(10))
+    rig.home(0.0)
+    assert rig.reference.startswith("homed") and len(rig.run(np.zeros(10))) == 10
+
+
+def test_a_second_ctrl_c_during_the_coast_marks_the_reference_lost(monkeypatch):
+    device, rig = sim_rig(min_angle=-8 * math.pi, max_angle=8 * math.pi, max_speed=12.9)
+    signal_on_reads(monkeypatch, {150, 152})              # the review's double Ctrl-C: lost 0.11 rad silently
+    with pytest.raises(KeyboardInterrupt):
+        rig.run(np.full(600, 1.6))
+    assert device.ao_volts == 0.0
+    assert_lost_then_homed(device, rig, "a second SIGINT ended the follow")
+    rig.close()
+
+
+def test_a_single_ctrl_c_coasts_to_rest_and_keeps_the_reference(monkeypatch):
+    device, rig = sim_rig(min_angle=-8 * math.pi, max_angle=8 * math.pi, max_speed=12.9)
+    signal_on_reads(monkeypatch, {150})
+    with pytest.raises(KeyboardInterrupt):
+        rig.run(np.full(600, 1.6))
+    assert rig.reference == "opened"
+    assert abs(rig.angle - device.angle) * device.physics.twin.params.counts_per_rad <= 2
+    rig.close()
+
+
+@pytest.mark.parametrize("push, lost", [(1.0, False), (3.0, True)])
+def test_a_teaching_session_ending_while_the_teacher_still_turns_the_link_marks_the_reference_lost(push, lost):
+    from gprpend.plants.hand import Hand, Push
+
+    device = sim.SimulatedDevice(speed=math.inf, hand=Hand([Push(0.5, push, -1.5)]))
+    rig = LiveRig(limits=SafetyLimits(min_angle=-8 * math.pi, max_angle=8 * math.pi, max_speed=12.9),
+                  nidaqmx_module=device)
+    rig.record(500)                                        # 1 s: a 3 s push outlasts the 1.5 s follow
+    if lost:
+        assert_lost_then_homed(device, rig, "still turning 1.5 s after the stop")
+    else:                                                  # rested within the follow: kept, exact
+        assert rig.reference == "opened"
+        assert abs(rig.angle - device.angle) * device.physics.twin.params.counts_per_rad <= 2
+    rig.close()
+
+
+def test_a_drive_still_pushing_after_a_fault_marks_the_reference_lost(monkeypatch):
+    device, rig = sim_rig(min_angle=-1.0, max_angle=1.0)
+    monkeypatch.setattr(daq.time, "sleep", lambda s: None)
+    left = refuse_zero_writes(monkeypatch, 25)             # the review's n4c: 0.118 rad lost silently
+    with pytest.raises(RigFault):
+        rig.run(np.full(3000, 0.6))
+    left["n"] = 0
+    rig.angle                                              # retries 0 V: the driver is back
+    assert device.ao_volts == 0.0
+    assert_lost_then_homed(device, rig, "AO0 could not be set to 0 V")
     rig.close()

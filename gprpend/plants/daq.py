@@ -44,12 +44,14 @@ counter and back. The board has one counter for the encoder, so ticks in a hand-
 counted (two driver calls at the start of a run, three at its end: 6 and 9 ms at 3 ms per USB
 call; at 6 rad/s a hand-over on the move loses about 0.06 rad). So neither happens on the move:
 at its end, every run's counter follows the link until it rests (its last 25 samples within 2
-ticks; at most 1.5 s, or until another signal arrives; only a link still turning after that is
-handed over on the move), and a run refuses to start (:class:`RigTripped`, "not started: the
-link is moving", nothing sent) if two reads of the idle counter differ by more than 2 ticks
+ticks; at most 1.5 s; another signal shortens it to 25 more samples, 50 ms), and a run
+refuses to start (:class:`RigTripped`, "not started: the link is moving", nothing sent) if two reads of the idle counter differ by more than 2 ticks
 (0.03 rad/s at 3 ms per read). On the simulated device, back-to-back 0.12 s pushes at 1.2 V keep
-the count within 2 ticks of the true angle (``tests/test_rig_review.py``). If counting stops for
-any other reason (a driver error) the rig says so and refuses to run until it is homed again.
+the count within 2 ticks of the true angle (``tests/test_rig_review.py``). If the count is handed
+back with the link still moving (a second Ctrl-C during the coast, a teacher still turning the
+link 1.5 s after a session, a drive still pushing after a :class:`RigFault`), or counting stops
+for any other reason (a driver error), the rig says so (logged critical, and in the trip's
+reason) and refuses to run until it is homed again; a link at rest is never flagged.
 Only one LiveRig per device can be open (it keeps ctr0 reserved), in this process or another. The rig cannot move the link or set its state (``can_set_state`` is False, and
 :meth:`LiveRig.reset` refuses): library code starts runs with :func:`gprpend.plants.base.start_at`,
 which leaves the live rig where it is.
@@ -517,6 +519,12 @@ _ZERO_BACKOFF = (0.002, 0.25)  # s: the pause after the first refusal, doubling 
 _CLOSE_ATTEMPTS = 5
 
 
+def _at_rest(recent: list) -> bool:
+    """Whether the newest counts (ticks) show a link at rest: ``_REST_SAMPLES`` of them within
+    ``_REST_TICKS``."""
+    return len(recent) >= _REST_SAMPLES and max(recent[-_REST_SAMPLES:]) - min(recent[-_REST_SAMPLES:]) <= _REST_TICKS
+
+
 def close_all() -> None:
     """Close every LiveRig this process has open (AO0 to 0 V), also those nothing refers to any more.
 
@@ -551,6 +559,8 @@ class _Run:
         self.handed_over = False      # the idle counter was closed and the run's counter started
         self.offset = 0               # absolute ticks = offset + the run's counter reading
         self.last_ticks = None        # the newest absolute count known
+        self.recent: list = []        # the newest absolute counts, at most _REST_SAMPLES: at rest?
+        self.unrested = None          # why the coast-follow ended before the link rested, if it did
         self.ticks = np.zeros(n_samples, dtype=np.int64)
         self.got = 0                  # samples read
         self.complete = False         # every sample of a buffered generation read: AO0 is back at 0 V
@@ -992,11 +1002,20 @@ class LiveRig:
                 if waiting:
                     raw = run.ci.read(number_of_samples_per_channel=waiting, timeout=_TIMEOUT_MARGIN)
                     run.last_ticks = run.offset + int(round(float(raw[-1])))
+                    if run.clocked:
+                        run.recent = (run.recent + [run.offset + int(v) for v in
+                                                    np.rint(np.asarray(raw, dtype=float))])[-_REST_SAMPLES:]
             except BaseException as exc:  # noqa: B036 - best effort: the hand-over goes on
                 run.interrupted = run.interrupted or (None if isinstance(exc, Exception) else exc)
                 log.warning("could not read the encoder's last samples: %r", exc)
         self._close_tasks([run.ci], run)
         self._ticks = run.last_ticks
+        if run.clocked and not _at_rest(run.recent) and not self._reference_lost:
+            why = run.unrested or "the link was still moving"
+            self._reference_lost = (f"the count was handed back to the idle counter with the link still moving "
+                                    f"({why}): the ticks of the hand-over were not counted, so the angle and the "
+                                    f"soft limits may be off by a few hundredths of a rad")
+            log.critical(self._reference_lost)
         failed = None
         for task in (run.next_idle, run.next_idle, None, None):  # the counter made for this, else a new one
             if task is not None and task not in run.tasks:  # closed after a failed start
@@ -1114,35 +1133,56 @@ class LiveRig:
 
     def _follow_coast(self, run: _Run, guard) -> None:
         """After a stop, keep reading the run's counter until the link rests (the last
-        ``_REST_SAMPLES`` within ``_REST_TICKS``), ``_COAST_SECONDS`` pass, or another signal
-        arrives, so that the hand-over to the idle counter loses no coasting motion. The run's own
-        last samples count: a run that ended at rest hands over after one more read."""
+        ``_REST_SAMPLES`` within ``_REST_TICKS``) or ``_COAST_SECONDS`` pass, so that the hand-over
+        to the idle counter loses no coasting motion. The run's own last samples count: a run that
+        ended at rest hands over after one more read. Another signal (or an interrupted or failed
+        read) shortens the follow to ``_REST_SAMPLES`` more samples (50 ms at 500 Hz), enough to
+        tell a link at rest from one still turning; ``run.unrested`` says why a follow ended
+        without rest, and the hand-over then marks the reference lost."""
         if not (run.handed_over and run.clocked):
             return
         start, signals = run.last_ticks, len(guard.received)
         budget = int(_COAST_SECONDS * self.config.sample_rate)
-        recent = [int(v) for v in run.ticks[max(0, run.got - _REST_SAMPLES):run.got]]
-        try:
-            while budget > 0 and len(guard.received) == signals:
+        run.recent = [int(v) for v in run.ticks[max(0, run.got - _REST_SAMPLES):run.got]]
+        why, failures, reads = None, 0, 0  # why the follow was shortened; failed and good reads
+        while not (reads and _at_rest(run.recent)):
+            if why is None and len(guard.received) != signals:
+                why = f"a second {signal_name(guard.received[-1])} ended the follow"
+                budget = min(budget, _REST_SAMPLES)
+            if budget <= 0:
+                run.unrested = why or (f"it was still turning {_COAST_SECONDS:g} s after the stop" + (
+                    f"; AO0 could not be set to 0 V: it may be at {self._ao_unsafe}" if self._ao_unsafe else ""))
+                break
+            try:
                 waiting = run.ci.in_stream.avail_samp_per_chan
                 m = min(max(int(waiting), 1), budget)
                 raw = run.ci.read(number_of_samples_per_channel=m, timeout=m / self.config.sample_rate
                                   + _TIMEOUT_MARGIN)
-                recent = (recent + [run.offset + int(v) for v in np.rint(np.asarray(raw, dtype=float))])
-                recent = recent[-_REST_SAMPLES:]
-                run.last_ticks = recent[-1]
-                budget -= m
-                if len(recent) == _REST_SAMPLES and max(recent) - min(recent) <= _REST_TICKS:
+            except BaseException as exc:  # noqa: B036 - best effort: the stop goes on
+                run.interrupted = run.interrupted or (None if isinstance(exc, Exception) else exc)
+                log.warning("could not follow the link after the stop: %r", exc)
+                failures += 1
+                if why is None:
+                    why = f"reading the encoder's counter failed ({exc!r})"
+                    budget = min(budget, _REST_SAMPLES)
+                if failures > 3:
+                    run.unrested = why
                     break
-        except BaseException as exc:  # noqa: B036 - best effort: the stop goes on
-            run.interrupted = run.interrupted or (None if isinstance(exc, Exception) else exc)
-            log.warning("could not follow the link after the stop: %r", exc)
+                continue
+            run.recent = (run.recent + [run.offset + int(v) for v in np.rint(np.asarray(raw, dtype=float))])
+            run.recent = run.recent[-_REST_SAMPLES:]
+            run.last_ticks = run.recent[-1]
+            budget -= m
+            reads += 1
         run.coast = float(self.config.ticks_to_angle(run.last_ticks - start))
 
     def _finish(self, run: _Run, failure, n: int, sent, mode: str, guard, **extra) -> Recording:
         """Stop, then the Recording of the samples read (raising ``failure`` or a RigFault if any)."""
         kept = min(run.got, n)
+        lost_before = self._reference_lost
         fault, fsr = self._stop(run, kept, guard)
+        if run.trip is not None and self._reference_lost and not lost_before:
+            run.trip += f"; and {self._reference_lost}: call rig.home(angle) before the next run"
         if fault is not None:
             raise fault from failure
         if failure is not None:
@@ -1204,8 +1244,8 @@ class LiveRig:
                 run.ao, run.ao_buffered = ao, True  # from here on the stop zeroes AO0 through it
                 run.peak_command = float(np.max(np.abs(sent)))
                 ao.start()
-                run.clocked = True
                 run.ai.start()  # last: its sample clock starts everything
+                run.clocked = True  # (a refused start started no clock: nothing moved, nothing to follow)
                 while run.got < total:
                     first, end = self._read_counter(run, total - run.got)
                     angle[first:end] = cfg.ticks_to_angle(run.ticks[first:end])
@@ -1249,8 +1289,8 @@ class LiveRig:
             if run.trip is None:
                 run.ao = ao  # from here on the stop zeroes AO0 through it
                 ao.start()  # on demand: each write goes out at once
-                run.clocked = True
                 run.ai.start()
+                run.clocked = True
                 while run.got < n:
                     first, end = self._read_counter(run, n - run.got)
                     angle[first:end] = cfg.ticks_to_angle(run.ticks[first:end])

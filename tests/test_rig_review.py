@@ -403,3 +403,31 @@ def test_a_drive_still_pushing_after_a_fault_marks_the_reference_lost(monkeypatc
     assert device.ao_volts == 0.0
     assert_lost_then_homed(device, rig, "AO0 could not be set to 0 V")
     rig.close()
+
+
+# -- a Ctrl-C during the 0 V back-off does not hide the RigFault (second review, N2) -----------------
+
+@pytest.mark.parametrize("where", ["run", "close"])
+def test_a_ctrl_c_during_the_zero_back_off_leaves_the_rig_fault_the_error_raised(monkeypatch, where):
+    import signal
+
+    device, rig = sim_rig(min_angle=-1.0, max_angle=1.0)
+    pauses = []
+
+    def pause(seconds):                                    # Ctrl-C, Ctrl-C in the middle of the back-off
+        pauses.append(seconds)
+        if len(pauses) in (8, 9):
+            signal.raise_signal(signal.SIGINT)
+
+    monkeypatch.setattr(daq.time, "sleep", pause)
+    left = refuse_zero_writes(monkeypatch, 10**6)
+    with pytest.raises(RigFault, match="DISABLE THE SERVO DRIVE NOW") as fault:   # was a bare KeyboardInterrupt
+        if where == "run":
+            rig.run(np.full(3000, 0.6))
+        else:
+            rig.close()
+    assert isinstance(fault.value.__context__, KeyboardInterrupt)
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    left["n"] = 0
+    rig.close()
+    assert device.ao_volts == 0.0

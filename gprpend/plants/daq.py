@@ -90,7 +90,8 @@ one waits until AO0 is at 0 V, every task of the run is closed and the counter i
 the original handlers are restored and the signals delivered to them: a notebook cell still ends
 with KeyboardInterrupt, and a SIGTERM or SIGHUP with its default action closes every open rig and
 ends the process (a Jupyter server shuts a busy kernel down with SIGINT, then SIGTERM after 2.5 s,
-then SIGKILL). Off the main thread no handler can be installed: the run ends on its own, on a trip,
+then SIGKILL). A :class:`RigFault` (AO0 could not be set to 0 V) is never hidden by a held Ctrl-C:
+the cell ends with the RigFault, the KeyboardInterrupt as its ``__context__``. Off the main thread no handler can be installed: the run ends on its own, on a trip,
 on an exception or when another thread calls :meth:`LiveRig.stop`. AO0 is also set to 0 V when
 Python exits with a rig open (``atexit``). A signal the process ignores (``nohup``) stays ignored.
 
@@ -546,7 +547,8 @@ atexit.register(close_all)
 
 
 def _guard() -> SignalGuard:
-    return SignalGuard(before_fatal=close_all)
+    """The rig's signal guard: closes every rig before a fatal signal; a RigFault wins over a Ctrl-C."""
+    return SignalGuard(before_fatal=close_all, keep=(RigFault,))
 
 
 class _Run:
@@ -810,14 +812,14 @@ class LiveRig:
             if self._closed and self not in _OPEN_RIGS:
                 return
             self._closed = True
-            with _guard():
+            with _guard():  # a RigFault raised inside it wins over a signal held meanwhile
                 self._close_tasks(list(self._refused))  # one of them may hold AO0
                 fault = self._zero(_Run(0))
                 self._idle = None
                 self._close_tasks(list(self._tasks))
                 self._close_tasks(list(self._refused))  # a last try for a close refused just now
-            if fault is not None:
-                raise fault
+                if fault is not None:
+                    raise fault
             _OPEN_RIGS.discard(self)
 
     def wiring(self) -> dict:
@@ -859,10 +861,10 @@ class LiveRig:
         """If an earlier 0 V write failed, try again now (holding the lock); RigFault if it fails again."""
         if self._ao_unsafe is None:
             return
-        with _guard():
+        with _guard():  # raised inside: a RigFault wins over a signal held meanwhile
             fault = self._zero(_Run(0))
-        if fault is not None:
-            raise fault
+            if fault is not None:
+                raise fault
 
     def _task(self, tasks: list, role: str):
         """A new task, remembered in ``tasks`` and by the rig the moment it exists."""

@@ -72,12 +72,17 @@ class SignalGuard:
     """Hold :data:`SIGNALS` for the duration of a ``with`` block (see the module docstring).
 
     ``before_fatal``: called (no arguments) just before a held signal whose original action is to end
-    the process is delivered. ``received`` lists the signals that arrived, in order; ``installed``
-    says whether handlers were installed (False off the main thread).
+    the process is delivered. ``keep``: exception types that win over a held signal: if the block
+    ends with one of them, a KeyboardInterrupt (or anything) the delivered signal's handler raises
+    becomes that exception's ``__context__`` and the exception itself goes on (the live rig's
+    RigFault, "disable the servo drive now", must not be hidden by the Ctrl-C that came during its
+    retries). ``received`` lists the signals that arrived, in order; ``installed`` says whether
+    handlers were installed (False off the main thread).
     """
 
-    def __init__(self, before_fatal=None):
+    def __init__(self, before_fatal=None, keep: tuple = ()):
         self.before_fatal = before_fatal
+        self.keep = tuple(keep)
         self.received: list[int] = []
         self.installed = False
         self._originals: dict[int, object] = {}
@@ -135,8 +140,17 @@ class SignalGuard:
         for signum in sorted(self._originals, key=lambda s: s == signal.SIGINT):  # SIGINT last
             signal.signal(signum, self._originals[signum])
         self.installed = False
+        kept = exc[1] if self.keep and isinstance(exc[1], self.keep) else None
         for signum in sorted(dict.fromkeys(self.received), key=lambda s: s == signal.SIGINT):
-            self._deliver(signum, restore=False)
+            try:
+                self._deliver(signum, restore=False)
+            except BaseException as raised:  # noqa: B036 - the kept exception goes on, this as its context
+                if kept is None:
+                    raise
+                if kept.__context__ is None:
+                    kept.__context__ = raised
+                kept.add_note(f"{signal_name(signum)} arrived meanwhile: its {type(raised).__name__} was held "
+                              f"behind this error")
         return False
 
     def _deliver(self, signum: int, restore: bool) -> None:

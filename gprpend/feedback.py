@@ -43,7 +43,7 @@ from gprpend.checks import as_float_array, finite, integer, positive
 from gprpend.metrics import TrackingErrors
 from gprpend.motion import Motion
 from gprpend.plants import spec
-from gprpend.plants.base import start_at
+from gprpend.plants.base import require_first_move, start_at
 from gprpend.recording import Recording
 
 STRATEGIES = ("PD alone", "GP feedforward", "GP feedforward + PD")
@@ -516,7 +516,10 @@ def run_strategy(plant, desired: Motion, strategy: str, gains: PDGains | None = 
     must already be there: a LiveRig more than :data:`START_TOLERANCE_DEG` from ``desired.q[0]``
     raises :class:`~gprpend.plants.daq.RigNotAtStart` (:func:`~gprpend.plants.daq.require_start`,
     nothing sent), and any other such plant raises ValueError. ``reset=False`` starts where the
-    plant is, with no check (what :func:`run_live` does after its own ``require_start``).
+    plant is, with no check (what :func:`run_live` does after its own ``require_start``). On a
+    live rig every strategy needs a passed ``first_move_check`` (``"GP feedforward"`` too: a
+    feedforward learnt with +V raising the angle drives a reversed rig the other way), else
+    :class:`~gprpend.plants.daq.LoopSignUnchecked`, nothing sent.
     """
     if strategy not in STRATEGIES:
         raise ValueError(f"strategy must be one of {STRATEGIES}, got {strategy!r}")
@@ -530,6 +533,8 @@ def run_strategy(plant, desired: Motion, strategy: str, gains: PDGains | None = 
             raise ValueError(f"feedforward has {len(feedforward)} samples but desired has {len(desired)}")
     if strategy != "GP feedforward" and not isinstance(gains, PDGains):
         raise TypeError(f"strategy {strategy!r} needs gains, a PDGains, got {type(gains).__name__}")
+    if strategy == "GP feedforward":  # open loop steered by the sign of the volts: a live rig needs the check
+        require_first_move(plant, "open-loop 'GP feedforward' (feedback.run_strategy)")
     if reset:
         _start_at_reference(plant, desired)
     if strategy == "GP feedforward":

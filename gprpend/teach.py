@@ -40,7 +40,7 @@ from gprpend.checks import as_float_array, finite, integer, positive
 from gprpend.metrics import TrackingErrors
 from gprpend.motion import Motion
 from gprpend.plants import spec
-from gprpend.plants.base import start_at
+from gprpend.plants.base import require_first_move, start_at
 from gprpend.tables import Table, formatted
 
 BAND = spec.PUSH_BAND
@@ -349,9 +349,12 @@ def play_command(plant, volts, start_angle: float | None = None):
     """Step 6b: play ``volts`` (V, one per sample) open loop on ``plant``; return its Recording.
 
     A simulated plant (one with ``reset``) is first put at rest at ``start_angle`` rad (default: where
-    it is). A live rig is played from wherever the link rests, under its own safety rules.
+    it is). A live rig is played from wherever the link rests, under its own safety rules, and only
+    after ``first_move_check`` passed on it (the volts were learnt with +V raising the angle; a
+    reversed rig plays them the other way): :class:`~gprpend.plants.daq.LoopSignUnchecked` otherwise.
     """
     volts = as_float_array("volts", volts, ndim=1, min_len=1)
+    require_first_move(plant, "teach.play_command")
     if start_angle is not None:
         start_at(plant, finite("start_angle", start_angle))  # a live rig stays where it is
     return plant.run(volts)

@@ -179,11 +179,11 @@ class ConstantVolts:
         return (mean, np.zeros(len(X))) if return_std else mean
 
 
-def _still(n=200):
+def _still(n=200, at=0.0):
     from gprpend.motion import Motion
 
     t = np.arange(n) / 500
-    return Motion(t, np.zeros(n), np.zeros(n), np.zeros(n))
+    return Motion(t, np.full(n, at), np.zeros(n), np.zeros(n))
 
 
 def _live_calls(rig):
@@ -193,10 +193,23 @@ def _live_calls(rig):
     return {"record_bounded": lambda: C.record_bounded(rig, seed=0, **C.LIVE_PERIODS),
             "calibrate_plant": lambda: C.calibrate_plant(rig, seed=0),
             "record": lambda: C.record(rig, np.full(100, 0.3)),
-            "play_motion": lambda: C.play_motion(rig, _still(), model)}
+            "play_motion": lambda: C.play_motion(rig, _still(), model),
+            **_open_loop_calls(rig)}
 
 
-@pytest.mark.parametrize("call", ["record_bounded", "calibrate_plant", "record", "play_motion"])
+def _open_loop_calls(rig):                                 # the second review's n6: they played on
+    from gprpend import feedback, teach
+
+    volts = np.full(200, 0.3)
+    return {"teach.play_command": lambda: teach.play_command(rig, volts),
+            "run_strategy GP feedforward": lambda: feedback.run_strategy(rig, _still(), "GP feedforward",
+                                                                         feedforward=volts, reset=False),
+            "run_live GP feedforward": lambda: feedback.run_live(rig, _still(at=rig.angle), "GP feedforward",
+                                                                 feedforward=volts)}
+
+
+@pytest.mark.parametrize("call", ["record_bounded", "calibrate_plant", "record", "play_motion", "teach.play_command",
+                                  "run_strategy GP feedforward", "run_live GP feedforward"])
 def test_a_reversed_rig_fails_the_check_and_every_live_calibration_or_playback_is_then_refused(call):
     device = sim.SimulatedDevice(speed=math.inf, drive_sign=-1)   # the review's e18: the drive wired backwards
     rig = LiveRig(nidaqmx_module=device)
@@ -208,6 +221,16 @@ def test_a_reversed_rig_fails_the_check_and_every_live_calibration_or_playback_i
     with pytest.raises(daq.LoopSignUnchecked, match="The last check said 'REVERSED'"):
         _live_calls(rig)[call]()
     assert device.ao_volts == 0.0 and device.angle == pytest.approx(before, abs=1e-3)   # nothing played
+    rig.close()
+
+
+@pytest.mark.parametrize("call", ["teach.play_command", "run_strategy GP feedforward", "run_live GP feedforward"])
+def test_the_open_loop_paths_play_after_the_check_passes(call):
+    device, rig = sim_rig()
+    assert daq.first_move_check(rig).passed
+    out = _open_loop_calls(rig)[call]()
+    rec = out[0] if isinstance(out, tuple) else out
+    assert len(rec) == 200 and rec.command.max() == pytest.approx(0.3)
     rig.close()
 
 

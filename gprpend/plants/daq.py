@@ -754,7 +754,8 @@ class LiveRig:
         """Raise :class:`LoopSignUnchecked` (``what`` refused, and how to run the check) unless
         :func:`first_move_check` passed on this rig since it was opened. Closed loop calls it, and
         so does library code that steers by the sign of the volts (``calibration.record_bounded``,
-        ``play_motion``, ``calibrate_plant``), through :func:`gprpend.plants.base.require_first_move`."""
+        ``play_motion``, ``calibrate_plant``, ``teach.play_command``, ``feedback.run_strategy`` and
+        ``run_live`` with ``"GP feedforward"``), through :func:`gprpend.plants.base.require_first_move`."""
         self._check_open()
         if self._sign_checked:
             return
@@ -772,7 +773,11 @@ class LiveRig:
         """Play ``command`` (V, one per sample) or run ``controller`` for ``n_samples`` samples.
 
         A closed-loop run raises :class:`LoopSignUnchecked` unless :func:`first_move_check` passed
-        on this rig since it was opened (playback is always allowed: the check itself is one).
+        on this rig since it was opened. A raw playback, ``rig.run(volts)``, is always allowed: it is
+        how :func:`first_move_check` itself plays its pulses (so an instructor's own call plays
+        whatever the sign). The library's open-loop paths that play volts meant for +V raising the
+        angle (``teach.play_command``, ``feedback.run_strategy``/``run_live`` with ``"GP
+        feedforward"``, the calibration's) call :meth:`require_first_move` first.
         """
         cmd, n = drive_plan(command, controller, n_samples)
         self._check_open()

@@ -65,6 +65,9 @@ def test_a_driver_refusing_zero_for_seconds_raises_an_exact_loud_fault_and_every
     rig.angle                                         # any call retries the zero first
     assert device.ao_volts == 0.0
     device.settle(3.0)                                # the link coasts to rest
+    with pytest.raises(RuntimeError, match=r"still moving.*rig\.home"):  # handed over on the move
+        rig.record(10)
+    rig.home(0.0)
     rig.record(10)
     rig.close()
 
@@ -176,11 +179,11 @@ class ConstantVolts:
         return (mean, np.zeros(len(X))) if return_std else mean
 
 
-def _still(n=200):
+def _still(n=200, at=0.0):
     from gprpend.motion import Motion
 
     t = np.arange(n) / 500
-    return Motion(t, np.zeros(n), np.zeros(n), np.zeros(n))
+    return Motion(t, np.full(n, at), np.zeros(n), np.zeros(n))
 
 
 def _live_calls(rig):
@@ -190,10 +193,23 @@ def _live_calls(rig):
     return {"record_bounded": lambda: C.record_bounded(rig, seed=0, **C.LIVE_PERIODS),
             "calibrate_plant": lambda: C.calibrate_plant(rig, seed=0),
             "record": lambda: C.record(rig, np.full(100, 0.3)),
-            "play_motion": lambda: C.play_motion(rig, _still(), model)}
+            "play_motion": lambda: C.play_motion(rig, _still(), model),
+            **_open_loop_calls(rig)}
 
 
-@pytest.mark.parametrize("call", ["record_bounded", "calibrate_plant", "record", "play_motion"])
+def _open_loop_calls(rig):                                 # the second review's n6: they played on
+    from gprpend import feedback, teach
+
+    volts = np.full(200, 0.3)
+    return {"teach.play_command": lambda: teach.play_command(rig, volts),
+            "run_strategy GP feedforward": lambda: feedback.run_strategy(rig, _still(), "GP feedforward",
+                                                                         feedforward=volts, reset=False),
+            "run_live GP feedforward": lambda: feedback.run_live(rig, _still(at=rig.angle), "GP feedforward",
+                                                                 feedforward=volts)}
+
+
+@pytest.mark.parametrize("call", ["record_bounded", "calibrate_plant", "record", "play_motion", "teach.play_command",
+                                  "run_strategy GP feedforward", "run_live GP feedforward"])
 def test_a_reversed_rig_fails_the_check_and_every_live_calibration_or_playback_is_then_refused(call):
     device = sim.SimulatedDevice(speed=math.inf, drive_sign=-1)   # the review's e18: the drive wired backwards
     rig = LiveRig(nidaqmx_module=device)
@@ -205,6 +221,16 @@ def test_a_reversed_rig_fails_the_check_and_every_live_calibration_or_playback_i
     with pytest.raises(daq.LoopSignUnchecked, match="The last check said 'REVERSED'"):
         _live_calls(rig)[call]()
     assert device.ao_volts == 0.0 and device.angle == pytest.approx(before, abs=1e-3)   # nothing played
+    rig.close()
+
+
+@pytest.mark.parametrize("call", ["teach.play_command", "run_strategy GP feedforward", "run_live GP feedforward"])
+def test_the_open_loop_paths_play_after_the_check_passes(call):
+    device, rig = sim_rig()
+    assert daq.first_move_check(rig).passed
+    out = _open_loop_calls(rig)[call]()
+    rec = out[0] if isinstance(out, tuple) else out
+    assert len(rec) == 200 and rec.command.max() == pytest.approx(0.3)
     rig.close()
 
 
@@ -321,3 +347,110 @@ def test_an_idle_counter_that_restarts_only_on_a_second_try_marks_the_reference_
     rig.home(0.0)
     assert rig.reference.startswith("homed") and len(rig.run(np.zeros(10))) == 10
     rig.close()
+
+
+# -- a hand-over on the move marks the reference lost (second review, N1) -----------------------------
+
+def signal_on_reads(monkeypatch, reads):
+    """Raise SIGINT in the counter reads numbered ``reads`` (1 = the first read of a run's counter)."""
+    import signal
+
+    real_read = sim.SimTask.read
+    count = {"n": 0}
+
+    def read(task, *args, **kwargs):
+        out = real_read(task, *args, **kwargs)
+        if "encoder" in task.name:
+            count["n"] += 1
+            if count["n"] in reads:
+                signal.raise_signal(signal.SIGINT)
+        return out
+
+    monkeypatch.setattr(sim.SimTask, "read", read)
+
+
+def assert_lost_then_homed(device, rig, why):
+    device.settle(3.0)
+    with pytest.raises(RuntimeError, match=why):
+        rig.reference
+    with pytest.raises(RuntimeError, match=r"still moving.*rig\.home"):
+        rig.run(np.zeros(10))
+    rig.home(0.0)
+    assert rig.reference.startswith("homed") and len(rig.run(np.zeros(10))) == 10
+
+
+def test_a_second_ctrl_c_during_the_coast_marks_the_reference_lost(monkeypatch):
+    device, rig = sim_rig(min_angle=-8 * math.pi, max_angle=8 * math.pi, max_speed=12.9)
+    signal_on_reads(monkeypatch, {150, 152})              # the review's double Ctrl-C: lost 0.11 rad silently
+    with pytest.raises(KeyboardInterrupt):
+        rig.run(np.full(600, 1.6))
+    assert device.ao_volts == 0.0
+    assert_lost_then_homed(device, rig, "a second SIGINT ended the follow")
+    rig.close()
+
+
+def test_a_single_ctrl_c_coasts_to_rest_and_keeps_the_reference(monkeypatch):
+    device, rig = sim_rig(min_angle=-8 * math.pi, max_angle=8 * math.pi, max_speed=12.9)
+    signal_on_reads(monkeypatch, {150})
+    with pytest.raises(KeyboardInterrupt):
+        rig.run(np.full(600, 1.6))
+    assert rig.reference == "opened"
+    assert abs(rig.angle - device.angle) * device.physics.twin.params.counts_per_rad <= 2
+    rig.close()
+
+
+@pytest.mark.parametrize("push, lost", [(1.0, False), (3.0, True)])
+def test_a_teaching_session_ending_while_the_teacher_still_turns_the_link_marks_the_reference_lost(push, lost):
+    from gprpend.plants.hand import Hand, Push
+
+    device = sim.SimulatedDevice(speed=math.inf, hand=Hand([Push(0.5, push, -1.5)]))
+    rig = LiveRig(limits=SafetyLimits(min_angle=-8 * math.pi, max_angle=8 * math.pi, max_speed=12.9),
+                  nidaqmx_module=device)
+    rig.record(500)                                        # 1 s: a 3 s push outlasts the 1.5 s follow
+    if lost:
+        assert_lost_then_homed(device, rig, "still turning 1.5 s after the stop")
+    else:                                                  # rested within the follow: kept, exact
+        assert rig.reference == "opened"
+        assert abs(rig.angle - device.angle) * device.physics.twin.params.counts_per_rad <= 2
+    rig.close()
+
+
+def test_a_drive_still_pushing_after_a_fault_marks_the_reference_lost(monkeypatch):
+    device, rig = sim_rig(min_angle=-1.0, max_angle=1.0)
+    monkeypatch.setattr(daq.time, "sleep", lambda s: None)
+    left = refuse_zero_writes(monkeypatch, 25)             # the review's n4c: 0.118 rad lost silently
+    with pytest.raises(RigFault):
+        rig.run(np.full(3000, 0.6))
+    left["n"] = 0
+    rig.angle                                              # retries 0 V: the driver is back
+    assert device.ao_volts == 0.0
+    assert_lost_then_homed(device, rig, "AO0 could not be set to 0 V")
+    rig.close()
+
+
+# -- a Ctrl-C during the 0 V back-off does not hide the RigFault (second review, N2) -----------------
+
+@pytest.mark.parametrize("where", ["run", "close"])
+def test_a_ctrl_c_during_the_zero_back_off_leaves_the_rig_fault_the_error_raised(monkeypatch, where):
+    import signal
+
+    device, rig = sim_rig(min_angle=-1.0, max_angle=1.0)
+    pauses = []
+
+    def pause(seconds):                                    # Ctrl-C, Ctrl-C in the middle of the back-off
+        pauses.append(seconds)
+        if len(pauses) in (8, 9):
+            signal.raise_signal(signal.SIGINT)
+
+    monkeypatch.setattr(daq.time, "sleep", pause)
+    left = refuse_zero_writes(monkeypatch, 10**6)
+    with pytest.raises(RigFault, match="DISABLE THE SERVO DRIVE NOW") as fault:   # was a bare KeyboardInterrupt
+        if where == "run":
+            rig.run(np.full(3000, 0.6))
+        else:
+            rig.close()
+    assert isinstance(fault.value.__context__, KeyboardInterrupt)
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    left["n"] = 0
+    rig.close()
+    assert device.ao_volts == 0.0

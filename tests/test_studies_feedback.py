@@ -130,5 +130,6 @@ def test_noise_free_reversal_rows_the_final_error_is_the_hold_bias_over_kp():
         assert row["effort, RMS (N m)"] < 0.5 * with_noise["effort, RMS (N m)"]   # the noise's torque
         if row["strategy"] == "PD alone":
             assert abs(row["final error (deg)"]) < 0.01
+            assert row["hold torque / kp (deg)"] == "-"   # no GP torque to hold
         else:                                   # what remains is the GP's holding bias, dT / kp
             assert row["final error (deg)"] == pytest.approx(row["hold torque / kp (deg)"], rel=0.02)

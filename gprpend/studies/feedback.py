@@ -177,14 +177,17 @@ def step_agreement(params, amplitude: float = 0.01, duration: float = 2.0, seed=
 
 
 def design_rows(designs: dict) -> list[dict]:
-    """One row per named ``(LinearPlant, PDGains)``: the gains, the continuous and sampled phase
-    margins (deg), the sampled gain margin (dB), crossover (rad/s), peak |S| and whether the sampled
-    loop meets :data:`DESIGN_TARGETS`."""
+    """One row per named ``(LinearPlant, PDGains)``: the gains and their units (the plant's command
+    unit per rad and per rad/s: N m/rad and N m s/rad for a torque, V/rad and V s/rad for volts),
+    the continuous and sampled phase margins (deg), the sampled gain margin (dB), crossover (rad/s),
+    peak |S| and whether the sampled loop meets :data:`DESIGN_TARGETS`."""
     rows = []
     for name, (plant, gains) in designs.items():
         sampled = analyse_loop(plant, gains)
         continuous = analyse_loop(plant, gains, sampled=False)
-        rows.append({"plant": name, "kp": gains.kp, "kd": gains.kd, "tau (s)": gains.tau,
+        unit = plant.command_unit
+        rows.append({"plant": name, "kp": gains.kp, "kd": gains.kd,
+                     "units of kp, kd": f"{unit}/rad, {unit} s/rad", "tau (s)": gains.tau,
                      "PM continuous (deg)": continuous.phase_margin_deg, "PM sampled (deg)": sampled.phase_margin_deg,
                      "GM sampled (dB)": sampled.gain_margin_db, "crossover (rad/s)": sampled.crossover,
                      "peak |S|": sampled.peak_sensitivity, "meets targets": sampled.meets()})
@@ -388,7 +391,8 @@ def noise_free_reversal_rows(reversal_results: dict, bandwidth: float = 6.0, mov
     are reused, nothing is retrained); ``bandwidth`` (rad/s) as there; ``move_end`` (s) when the hold
     begins. One row per GP and strategy: RMS and final error (deg), effort (RMS torque, N m), and the
     GP's mean torque while holding still over ``kp``, ``dT / kp`` (deg): the
-    error a PD without an integral term needs to balance that bias (section 3 of notebook 05).
+    error a PD without an integral term needs to balance that bias (section 3 of notebook 05);
+    ``"-"`` in the PD-alone rows, which play no GP torque.
     """
     rows = []
     for label, (desired, ff, _results) in reversal_results.items():
@@ -401,7 +405,8 @@ def noise_free_reversal_rows(reversal_results: dict, bandwidth: float = 6.0, mov
             e = results[strategy][1].errors.in_degrees()
             rows.append({"GP": label, "strategy": strategy, "RMS error (deg)": e.rms,
                          "final error (deg)": e.final, "effort, RMS (N m)": results[strategy][1].effort,
-                         "hold torque / kp (deg)": float(np.degrees(hold / gains.kp))})
+                         "hold torque / kp (deg)": (float(np.degrees(hold / gains.kp))
+                                                    if strategy != "PD alone" else "-")})
     return rows
 
 

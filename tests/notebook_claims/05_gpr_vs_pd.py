@@ -130,3 +130,13 @@ assert abs(_k_abs.table.rms[0] - _taught_ff["RMS error (deg)"]) < 1e-6
 _two_cov = _row(coverage, motion="two-step (nb 03)")
 assert abs(_two_cov["flagged while still (%)"] - 96) < 1 and abs(_two_cov["flagged while moving (%)"] - 45) < 1
 assert abs(_c03["trained on q from (rad)"] + 0.25) < 0.01 and abs(taught.q.min() + 2.71) < 0.01
+# ... and the taught motion mostly while it moves (78 % moving, 50 % still; cells 39 and 41)
+_taught_cov = _row(coverage, motion="taught (nb 04)")
+assert abs(_taught_cov["flagged while moving (%)"] - 78) < 1 and abs(_taught_cov["flagged while still (%)"] - 50) < 1
+assert abs(_t04["flagged while moving (%)"] - 78) < 1 and abs(_t04["flagged while still (%)"] - 50) < 1
+
+# the third table of 4a has no hold torque for PD alone
+assert [r["hold torque / kp (deg)"] for r in noise_free[0::2]] == ["-", "-"]
+
+# the instructors' note: a link a full turn off gets kp e of about 16 V at W_LIVE (64 V at W_TWIN)
+assert round(live_gains.kp * 2 * _np.pi) == 16 and round(twin_gains.kp * 2 * _np.pi) == 64

@@ -415,9 +415,9 @@ def test_step_agreement_and_design_rows():
     gains = fb.design_pd(lin, 20.0)
     (row,) = fbs.design_rows({"twin": (lin, gains)})
     assert row["kp"] == gains.kp and row["meets targets"] == fb.analyse_loop(lin, gains).meets()
-    assert row["units of kp, kd"] == "V/rad, V s/rad"             # the twin takes volts
+    assert row["kp, kd in"] == "V/rad, V s/rad"             # the twin takes volts
     (pend_row,) = fbs.design_rows({"pendulum": (fb.pendulum_linear(_pendulum()), gains)})
-    assert pend_row["units of kp, kd"] == "N m/rad, N m s/rad"      # the pendulum takes torque
+    assert pend_row["kp, kd in"] == "N m/rad, N m s/rad"      # the pendulum takes torque
     assert row["PM sampled (deg)"] < row["PM continuous (deg)"]   # the delay costs phase
 
 

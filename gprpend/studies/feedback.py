@@ -187,7 +187,7 @@ def design_rows(designs: dict) -> list[dict]:
         continuous = analyse_loop(plant, gains, sampled=False)
         unit = plant.command_unit
         rows.append({"plant": name, "kp": gains.kp, "kd": gains.kd,
-                     "units of kp, kd": f"{unit}/rad, {unit} s/rad", "tau (s)": gains.tau,
+                     "kp, kd in": f"{unit}/rad, {unit} s/rad", "tau (s)": gains.tau,
                      "PM continuous (deg)": continuous.phase_margin_deg, "PM sampled (deg)": sampled.phase_margin_deg,
                      "GM sampled (dB)": sampled.gain_margin_db, "crossover (rad/s)": sampled.crossover,
                      "peak |S|": sampled.peak_sensitivity, "meets targets": sampled.meets()})

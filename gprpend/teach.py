@@ -649,14 +649,21 @@ def feedback_gains(plant, bandwidth: float = 20.0):
     return design_pd(twin_linear(params), bandwidth=positive("bandwidth", bandwidth))
 
 
+LIVE_BANDWIDTH = 10.0
+"""rad/s: the PD's closed-loop natural frequency on a live rig, as notebook 05's first live runs
+(``W_LIVE``). The live loop updates its command only every few samples, and the twin's 20 rad/s
+design misses its margin with that delay."""
+
+
 def play_back(outcome: TeachOutcome, plant, unit: str = "deg", gains=None) -> TeachOutcome:
     """Steps 6b-7: play the outcome's volts on ``plant`` and measure Table 1.
 
     A simulated plant first rests at the session's start angle; a live rig starts where it is (its
     ``angle``), and its own safety rules limit the command. With
     ``pipeline.feedback`` the volts are played as feedforward inside a PD loop (``gains``, default
-    :func:`feedback_gains`) tracking the predicted motion. Returns a new outcome with ``playback``,
-    ``achieved`` and ``table``.
+    :func:`feedback_gains` at 20 rad/s, or at :data:`LIVE_BANDWIDTH` on a live rig) tracking the
+    predicted motion; on a live rig saturation counts against its clamp, ``plant.limits.max_volts``
+    (V). Returns a new outcome with ``playback``, ``achieved`` and ``table``.
     """
     if not isinstance(outcome, TeachOutcome):
         raise TypeError(f"outcome must be a TeachOutcome, got {type(outcome).__name__}")
@@ -666,9 +673,13 @@ def play_back(outcome: TeachOutcome, plant, unit: str = "deg", gains=None) -> Te
     if outcome.pipeline.feedback:
         from gprpend.feedback import run_strategy
 
-        gains = feedback_gains(plant) if gains is None else gains
+        if gains is None:
+            gains = feedback_gains(plant, LIVE_BANDWIDTH) if live else feedback_gains(plant)
         reference = outcome.predicted.shifted(dq=start)
-        limit = getattr(getattr(plant, "params", None), "command_limit", 10.0)
+        if live:
+            limit = float(plant.limits.max_volts)
+        else:
+            limit = getattr(getattr(plant, "params", None), "command_limit", 10.0)
         recording = run_strategy(plant, reference, "GP feedforward + PD", gains=gains,
                                  feedforward=outcome.volts, limit=limit, reset=not live)
     else:

@@ -616,3 +616,31 @@ def test_confidence_summary_counts_flagged_pushes(twin_setup):
 
     with pytest.raises(ValueError, match="train_std"):
         teach.confidence_summary(out.std, out.windows, Unfitted())
+
+
+def test_live_pd_playback_uses_the_live_design_and_the_rigs_clamp(monkeypatch):
+    """On a plant that cannot be set, the kinesthetic + PD playback uses the 10 rad/s design (as
+    notebook 05's first live runs) and clamps at the rig's own max_volts; a twin keeps 20 rad/s."""
+    from types import SimpleNamespace
+
+    from gprpend import feedback
+
+    seen = []
+
+    def fake_run_strategy(plant, reference, strategy, gains, feedforward, limit, reset):
+        seen.append((gains, limit, reset))
+        n = len(reference)
+        return Recording(np.arange(n) / FS, np.full(n, plant.angle), np.zeros(n), metadata={"sample_rate": FS})
+
+    monkeypatch.setattr(feedback, "run_strategy", fake_run_strategy)
+    rig = FakeLiveRig()
+    rig.limits = SimpleNamespace(max_volts=4.0)
+    session = synthetic_session([(300, 700), (1100, 1300)], n=1500)
+    template = teach.push_template(training_motion())
+    outcome = teach.infer(session, template, LinearModel(), teach.KINESTHETIC_PD)
+    teach.play_back(outcome, rig)
+    gains, limit, reset = seen[-1]
+    assert gains == teach.feedback_gains(rig, teach.LIVE_BANDWIDTH) and limit == 4.0 and not reset
+    assert gains != teach.feedback_gains(rig)
+    teach.play_back(outcome, IntegratorPlant())
+    assert seen[-1][0] == teach.feedback_gains(IntegratorPlant())

@@ -94,8 +94,9 @@ assert by_name["kinesthetic, absolute"][0] < 0.5 * by_name["kinesthetic"][0]
 assert by_name["kinesthetic + PD"][0] < 1 and best.pipeline.name in ("kinesthetic + PD", "thesis + PD")
 assert fast[0].table.percent[1] > 2 * pct[1] and fast[1].table.percent[0] < 1  # a faster hand
 
-# "confident, and still wrong": a small share flagged; "the link is really at -47 or -128 deg"
-assert conf["flagged_fraction"] < 0.15
+# "mostly unflagged": a small share flagged, "though every push has flagged samples";
+# "the link is really at -47 or -128 deg"
+assert conf["flagged_fraction"] < 0.15 and len(conf["flagged_pushes"]) == conf["n_pushes"], conf
 starts = [DEG * thesis.desired.q[w.start] for w in thesis.windows[1:]]
 assert abs(starts[0] + 47) < 2 and abs(starts[1] + 128) < 2, starts
 
@@ -107,12 +108,11 @@ w3 = windows[2]
 assert 30 < DEG * np.abs(built.accumulated.qd[w3.start:w3.stop]).max() < 50
 assert abs(DEG * np.abs(template.qd).max() - 141) < 5
 
-# notebook 05's session: "ends 3 deg further on", "36.1 deg RMS against 22.7", "-96 instead of -124",
-# "with the PD loop both ... within half a degree RMS"
-again = {o.pipeline.name: o for o in again}
-ends = DEG * (session_05.angle[-1] - session_05.angle[0]), DEG * (session.angle[-1] - session.angle[0])
-assert 2 < ends[1] - ends[0] < 4, ends
-absolute = "kinesthetic, absolute"
-assert round(again[absolute].table.rms[0], 1) == 36.1 and round(here[absolute].table.rms[0], 1) == 22.7
-assert abs(DEG * again[absolute].achieved.q[-1] + 96) < 1 and abs(DEG * here[absolute].achieved.q[-1] + 124) < 1
-assert again["kinesthetic + PD"].table.rms[0] < 0.5 and here["kinesthetic + PD"].table.rms[0] < 0.5
+# cell 9: exercise 1's trace has one release overshoot (sample 19) and one above-band sample inside a
+# push (sample 8) that leaves a 2-sample piece
+trace_v = exercises.teach.push_trace()["filtered"]
+lo_band, hi_band = teach.BAND
+above = [k for k, v in enumerate(trace_v) if v > hi_band]
+assert above == [8, 19], above
+assert lo_band <= trace_v[7] <= hi_band and lo_band <= trace_v[9] <= hi_band and trace_v[20] < lo_band
+assert 2 in [w.stop - w.start for w in teach.detect_pushes(trace_v)]

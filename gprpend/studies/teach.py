@@ -226,8 +226,8 @@ def percent_definitions(outcome) -> Table:
     rows.append(("RMS error / mean |error|", *(float(np.sqrt(np.mean((q[b] - q[a]) ** 2)) / np.mean(np.abs(q[b] - q[a])))
                                                for a, b in teach.PAIRS)))
     columns = ("definition",) + tuple(f"{a} vs {b}" for a, b in teach.PAIRS)
-    return Table(columns, rows, title=("The same three positions under four readings of 'average percent error' (%; "
-                        "the last row is a ratio, no unit)"),
+    return Table(columns, rows, title=("The same three positions under four readings of 'average percent error' "
+                        "(%; the last row a ratio)"),
                  digits=3)
 
 

@@ -116,3 +116,8 @@ above = [k for k, v in enumerate(trace_v) if v > hi_band]
 assert above == [8, 19], above
 assert lo_band <= trace_v[7] <= hi_band and lo_band <= trace_v[9] <= hi_band and trace_v[20] < lo_band
 assert 2 in [w.stop - w.start for w in teach.detect_pushes(trace_v)]
+
+# "notebook 05's taught motion ... the kinesthetic, absolute row (12.7 %, 22.72 deg RMS)" (05: 22.7)
+absolute = by_name["kinesthetic, absolute"]
+absolute_rms = [o.table.rms[0] for o in outcomes if o.pipeline.name == "kinesthetic, absolute"][0]
+assert round(absolute[0], 1) == 12.7 and round(absolute_rms, 2) == 22.72, (absolute, absolute_rms)

@@ -662,8 +662,9 @@ def play_back(outcome: TeachOutcome, plant, unit: str = "deg", gains=None) -> Te
     ``angle``), and its own safety rules limit the command. With
     ``pipeline.feedback`` the volts are played as feedforward inside a PD loop (``gains``, default
     :func:`feedback_gains` at 20 rad/s, or at :data:`LIVE_BANDWIDTH` on a live rig) tracking the
-    predicted motion; on a live rig saturation counts against its clamp, ``plant.limits.max_volts``
-    (V). Returns a new outcome with ``playback``, ``achieved`` and ``table``.
+    predicted motion, its command clamped at a live rig's own ``plant.limits.max_volts`` (V) when
+    it has them (else the twin's ``command_limit``). Returns a new outcome with ``playback``,
+    ``achieved`` and ``table``.
     """
     if not isinstance(outcome, TeachOutcome):
         raise TypeError(f"outcome must be a TeachOutcome, got {type(outcome).__name__}")
@@ -676,8 +677,9 @@ def play_back(outcome: TeachOutcome, plant, unit: str = "deg", gains=None) -> Te
         if gains is None:
             gains = feedback_gains(plant, LIVE_BANDWIDTH) if live else feedback_gains(plant)
         reference = outcome.predicted.shifted(dq=start)
-        if live:
-            limit = float(plant.limits.max_volts)
+        limits = getattr(plant, "limits", None)  # a LiveRig's SafetyLimits: its clamp is what acts
+        if live and limits is not None:
+            limit = float(limits.max_volts)
         else:
             limit = getattr(getattr(plant, "params", None), "command_limit", 10.0)
         recording = run_strategy(plant, reference, "GP feedforward + PD", gains=gains,

@@ -590,6 +590,12 @@ def _fitting_limits(motion: Motion, limits) -> Motion:
     return mirrored if abs(float(mirrored.q[-1]) - middle) < abs(float(motion.q[-1]) - middle) else motion
 
 
+class MotionDoesNotFit(ValueError):
+    """:func:`play_motion` refused a motion on the live rig: from where the link is, neither it nor
+    its mirror image fits the soft limits (with :data:`LIMIT_MARGIN`) or it nears the speed trip;
+    nothing was sent. The message says which (:func:`live_placement`'s reason)."""
+
+
 def live_placement(plant, motion: Motion) -> tuple[Motion, str | None]:
     """The motion :func:`play_motion` would play on ``plant`` now, and why it should not, if so.
 
@@ -629,12 +635,19 @@ def play_motion(plant, motion: Motion, model: VoltageModel) -> PlayResult:
     result's ``desired`` is the motion that was really asked for. The achieved
     Motion's derivatives use the same filter as the training data (``model.filter``). A live rig
     must have passed :func:`~gprpend.plants.daq.first_move_check` (LoopSignUnchecked otherwise).
+    On a plant that cannot be set, a motion that :func:`live_placement` says does not fit (soft
+    limits with their margin, or the speed trip) is refused before anything is sent:
+    :class:`MotionDoesNotFit` says why.
     """
     if not isinstance(motion, Motion):
         raise TypeError(f"motion must be a gprpend Motion, got {type(motion).__name__}")
     if not isinstance(model, VoltageModel):
         raise TypeError(f"model must be a VoltageModel, got {type(model).__name__}")
     require_first_move(plant, "calibration.play_motion")
+    _placed, why_not = live_placement(plant, motion)
+    if why_not is not None:
+        raise MotionDoesNotFit(f"the motion was not played on the live rig: {why_not}. Nothing was "
+                               f"sent; put the link back near hanging down by hand, or play a smaller motion")
     start = start_at(plant, float(motion.q[0]))  # the live rig plays from where the link is
     if start != float(motion.q[0]):
         motion = _fitting_limits(motion.shifted(dq=start - float(motion.q[0])), getattr(plant, "limits", None))

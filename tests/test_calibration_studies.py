@@ -171,3 +171,21 @@ def test_before_live_run_waits_for_enter_only_on_the_real_rig(monkeypatch, capsy
     assert "the calibration" in capsys.readouterr().out and asked == []
     CS.before_live_run(SimpleNamespace(kind="live", choice="live"), "the calibration")
     assert len(asked) == 1 and "the calibration" in asked[0] and "Enter" in asked[0]
+
+
+def test_play_motion_on_the_live_rig_refuses_a_motion_that_does_not_fit_and_sends_nothing():
+    """Notebook 03's test-motion cells at the rig: a motion that neither way fits the soft limits
+    is refused with the reason before any volts go out, as the app's Play refuses it."""
+    cal = C.calibrate(RigTwin(seed=0), max_points=60, seed=0)
+    device, rig = live_rig(min_angle=-1.0, max_angle=1.0)  # +-0.5 rad of room
+    try:
+        motion = C.two_step_motion(step=0.6)  # 1.2 rad in all: too wide either way
+        assert C.live_placement(rig, motion)[1] is not None
+        before = rig.angle
+        with pytest.raises(C.MotionDoesNotFit, match="not played on the live rig.*spans"):
+            C.play_motion(rig, motion, cal.model)
+        assert device.ao_volts == 0.0 and rig.angle == before  # nothing was sent, nothing moved
+        small = C.two_step_motion(step=0.05)
+        assert C.play_motion(rig, small, cal.model).errors.rms >= 0  # one that fits still plays
+    finally:
+        rig.close()

@@ -23,8 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from gprpend.calibration import (LIVE_PERIODS, TEST_MOTIONS, Calibration, calibrate, calibrate_plant, excitation,
-                                 live_placement, periods, play_motion, record, recording_motion, steps, subset_motion,
+from gprpend.calibration import (LIVE_PERIODS, TEST_MOTIONS, Calibration, MotionDoesNotFit, calibrate,
+                                 calibrate_plant, excitation, live_placement, periods, play_motion, record, recording_motion, steps, subset_motion,
                                  two_step_motion)
 from gprpend.checks import as_float_array, positive
 from gprpend.plants.hand import Hand, Push
@@ -384,6 +384,20 @@ def before_live_run(chooser, what: str) -> None:
 
     if chooser.kind == "live":
         wait_for_operator(chooser.choice, f"Next on the live rig: {what}. Link at rest, hands and cable clear?")
+
+
+def play_or_say(plant, motion, model):
+    """:func:`~gprpend.calibration.play_motion`, except that a motion the live rig refuses
+    (:class:`~gprpend.calibration.MotionDoesNotFit`: it would leave the soft limits or near the
+    speed trip from where the link is; nothing was sent) is reported in a printed note instead of a
+    traceback, as the app's *Play* reports it. Returns the PlayResult, or None if refused."""
+    import textwrap
+
+    try:
+        return play_motion(plant, motion, model)
+    except MotionDoesNotFit as refused:
+        print(textwrap.fill(f"{refused} (the cells that use this result skip it).", 100))
+        return None
 
 
 def live_plan(cal: Calibration, queries: dict, seed=0) -> tuple[Table, Calibration]:

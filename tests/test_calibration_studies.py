@@ -189,3 +189,20 @@ def test_play_motion_on_the_live_rig_refuses_a_motion_that_does_not_fit_and_send
         assert C.play_motion(rig, small, cal.model).errors.rms >= 0  # one that fits still plays
     finally:
         rig.close()
+
+
+def test_play_or_say_reports_a_refusal_or_a_trip_on_the_live_rig_instead_of_raising(capsys):
+    cal = C.calibrate(RigTwin(seed=0), max_points=60, seed=0)
+    device, rig = live_rig(min_angle=-1.0, max_angle=1.0)
+    try:
+        assert CS.play_or_say(rig, C.two_step_motion(step=0.6), cal.model) is None
+        out = capsys.readouterr().out
+        assert "not played on the live rig" in out and "skip it" in out and device.ao_volts == 0.0
+        # a motion that fits, but a model whose volts run the link away: the rig trips, and says so
+        assert CS.play_or_say(rig, C.two_step_motion(step=0.05), runaway(cal, 2.0).model) is None
+        out = capsys.readouterr().out
+        assert "rig tripped" in out and "turn the link back" in out and device.ao_volts == 0.0
+        assert max(len(line) for line in out.splitlines()) <= 100
+    finally:
+        rig.close()
+    assert CS.play_or_say(RigTwin(seed=0), C.two_step_motion(step=0.6), cal.model) is not None  # the twin plays it

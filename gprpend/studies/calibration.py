@@ -387,17 +387,25 @@ def before_live_run(chooser, what: str) -> None:
 
 
 def play_or_say(plant, motion, model):
-    """:func:`~gprpend.calibration.play_motion`, except that a motion the live rig refuses
+    """:func:`~gprpend.calibration.play_motion`, except that on the live rig a motion it refuses
     (:class:`~gprpend.calibration.MotionDoesNotFit`: it would leave the soft limits or near the
-    speed trip from where the link is; nothing was sent) is reported in a printed note instead of a
-    traceback, as the app's *Play* reports it. Returns the PlayResult, or None if refused."""
+    speed trip from where the link is; nothing was sent) or a run the rig stops itself
+    (:class:`~gprpend.plants.daq.RigTripped`: the achieved motion, played open loop, reached a
+    limit) is reported in a printed note instead of a traceback, as the app's *Play* reports a
+    refusal, so that running all cells goes on. Returns the PlayResult, or None if not played."""
     import textwrap
+
+    from gprpend.plants.daq import RigTripped
 
     try:
         return play_motion(plant, motion, model)
     except MotionDoesNotFit as refused:
-        print(textwrap.fill(f"{refused} (the cells that use this result skip it).", 100))
-        return None
+        note = f"{refused}."
+    except RigTripped as trip:
+        note = (f"{trip}. The open-loop playback left the limits; turn the link back inside them by "
+                f"hand, near hanging down, before the next cell that moves the rig.")
+    print(textwrap.fill(f"{note} (The cells that use this result skip it.)", 100))
+    return None
 
 
 def live_plan(cal: Calibration, queries: dict, seed=0) -> tuple[Table, Calibration]:

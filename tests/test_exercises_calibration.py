@@ -128,3 +128,15 @@ def test_each_registered_slip_loses_its_points():
         points = ex.grade(scope[ex.answer])
         assert float(points) == 0 and ex.slip_message in points.feedback.message, (ex.name, points.feedback)
         assert float(ex.grade(ex.solution())) == ex.points, ex.name
+
+
+
+@pytest.mark.parametrize("name", ["derivative_cutoff", "best_speed_prediction", "wider_excitation"])
+def test_a_revealed_solution_runs_as_printed_when_copied_into_a_fresh_cell(name, monkeypatch):
+    from gprpend.exercises import base
+
+    monkeypatch.setattr(base, "_REVEALED", set())  # this test's reveal must not cost other tests' points
+    printed = exercises.reveal(name).split("\n", 2)[2]  # after the heading line and the blank line
+    namespace = {}
+    exec(printed, namespace)  # a notebook cell: none of the module's names are defined there
+    assert _check(name, namespace[f"solve_{name}"]()).correct

@@ -178,6 +178,8 @@ def check_derivative_cutoff(rule_cutoffs) -> Feedback:
 
 
 def solve_derivative_cutoff():
+    from gprpend.exercises.calibration import tradeoff_rows  # the trade-off table's numbers
+
     answer = {}
     for placement in ("motor", "output"):
         rows = tradeoff_rows(placement)   # (cutoff, noise, distortion, total)
@@ -219,7 +221,9 @@ def check_best_speed_prediction(prediction) -> Feedback:
 
 
 def solve_best_speed_prediction():
-    errors = two_step_errors()   # speed fraction -> RMS error (deg), measured on the twin
+    from gprpend.exercises.calibration import two_step_errors  # the study's numbers, on the twin
+
+    errors = two_step_errors()   # speed fraction -> RMS error (deg)
     return min(errors, key=errors.get)
 
 

@@ -394,7 +394,7 @@ def test_calibrate_plant_never_plays_the_unbounded_excitation_on_a_plant_it_cann
 
 def test_play_motion_on_a_live_plant_starts_where_the_link_is_and_stays_inside_its_limits(cal):
     class Limits:
-        min_angle, max_angle = -2.0, 2.0
+        min_angle, max_angle, max_speed = -2.0, 2.0, 8.0  # as SafetyLimits: rad, rad, rad/s
 
     class Unsettable:
         can_set_state = False

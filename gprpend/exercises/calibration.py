@@ -270,8 +270,9 @@ def check_wider_excitation(excitation_options) -> Feedback:
         return Feedback(False, f"The calibration failed with these options: {exc}")
     default = excitation_outcome({})
     measured = (f"Figure-14 query flagged {out['flagged']:.0%} (default {default['flagged']:.0%}), RMS error "
-                f"{out['rms_deg']:.1f} deg (default {default['rms_deg']:.1f} deg); the training run spans "
-                f"{out['excursion_deg']:.0f} deg.")
+                f"{out['rms_deg']:.1f} deg (default {default['rms_deg']:.1f} deg); the training run's angles span "
+                f"{out['excursion_deg']:.0f} deg (default {default['excursion_deg']:.0f} deg; later periods can "
+                f"revisit angles already covered, so the span need not grow with them).")
     if out["flagged"] < FLAG_TARGET:
         return Feedback(True, f"{measured} The query is inside the training data now. Did the error follow?")
     advice = ("Which setting decides how many different combinations of position, speed and acceleration the "

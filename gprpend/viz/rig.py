@@ -208,7 +208,7 @@ def departure_figure(rows, fig=None):
                 mec="k", mew=0.5, ls="none", label=name)
     ax.set_xlabel("query samples flagged as outside the training data (%)")
     ax.set_ylabel("RMS position error (deg)")
-    ax.set_title("The further the query from the training data, the larger the error", fontsize=10)
+    ax.set_title("Further from the training data, larger error: a trend, not a rule", fontsize=10)
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, title="query", title_fontsize=8)
     fig.tight_layout()
     return fig

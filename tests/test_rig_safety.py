@@ -418,13 +418,24 @@ def test_calibrate_and_play_motion_trip_at_the_absolute_limits():
 
     cal = calibration.calibrate(RigTwin(seed=0), max_points=60, seed=0)  # a model of the same physics
     device, rig = sim_rig(min_angle=-1.2, max_angle=1.2)
-    motion = calibration.two_step_motion(cal, q_start=0.0)  # two steps of 1.4 rad
-    with pytest.raises(RigTripped, match="soft position limit") as info:
+    motion = calibration.two_step_motion(cal, q_start=0.0)  # two steps of 1.4 rad: does not fit
+    with pytest.raises(calibration.MotionDoesNotFit):  # refused before anything is sent
         calibration.play_motion(rig, motion, cal.model)
+    assert device.ao_volts == 0.0 and rig.angle == 0.0
+
+    class OneVolt:  # a stand-in GP asking for 1 V everywhere: open loop, the link runs away
+        def predict(self, X, return_std=False):
+            return (np.ones(len(X)), np.zeros(len(X))) if return_std else np.ones(len(X))
+
+    small = calibration.two_step_motion(cal, q_start=0.0, step=0.1)  # fits; the achieved motion won't
+    with pytest.raises(RigTripped, match="soft position limit") as info:
+        calibration.play_motion(rig, small, calibration.VoltageModel(OneVolt()))
     rec, k = info.value.recording, info.value.recording.metadata["trip_sample"]
     assert rec.angle[k] > 1.2 > rec.angle[k - 1] and rec.angle[0] == 0.0
     with pytest.raises(RigTripped, match="not started"):  # the link coasted past the limit: refused
-        calibration.play_motion(rig, motion, cal.model)
+        rig.run(np.zeros(10))
+    with pytest.raises(calibration.MotionDoesNotFit):  # and play_motion refuses it before the rig does
+        calibration.play_motion(rig, small, cal.model)
     assert rig.angle == pytest.approx(device.angle, abs=1e-4) and device.ao_volts == 0.0
     assert only_the_idle_counter_is_open(device)
 

@@ -92,6 +92,9 @@ def test_training_filter_and_departure_figures(unfitted_cal):
             {"motion": "b", "flagged_fraction": 0.9, "errors": TrackingErrors(0.5, 0.9, 0.1)}]
     fig = V.departure_figure(rows)
     assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()] == ["a", "b"]
+    skipped = [{"motion": "a", "status": "skipped", "note": "no room", "errors": None}]
+    fig = V.departure_figure(skipped)  # the live rig played none: the figure says so, no legend
+    assert fig.axes[0].get_legend() is None and "no query was played" in fig.axes[0].texts[0].get_text()
 
 
 def test_plant_chooser_disables_live_with_the_reason():

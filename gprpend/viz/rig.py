@@ -209,7 +209,10 @@ def departure_figure(rows, fig=None):
     ax.set_xlabel("query samples flagged as outside the training data (%)")
     ax.set_ylabel("RMS position error (deg)")
     ax.set_title("Further from the training data, larger error: a trend, not a rule", fontsize=10)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, title="query", title_fontsize=8)
+    if rows:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, title="query", title_fontsize=8)
+    else:  # the live rig played none of them (its table says why)
+        ax.text(0.5, 0.5, "no query was played", transform=ax.transAxes, ha="center", va="center")
     fig.tight_layout()
     return fig
 

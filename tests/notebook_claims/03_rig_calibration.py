@@ -64,3 +64,8 @@ assert abs(modes["velocity"]["push_turn"]) < 0.01 * abs(modes["velocity"]["hand_
 assert np.degrees(np.ptp(cal.motion.q)) > np.degrees(limits.max_angle)
 assert np.max(np.abs(bounded.motion.q)) < 0.5 * limits.max_angle
 assert 1.3 < coast < 2.1
+
+# the instructors' section: the figure-14 query reaches about 157 deg (2.74 rad) on the twin, and the
+# example limits (+-3.5 rad) hold it, and the live calibration's 2.8 rad, with the playback margin
+assert 150 < holds[1]["angle_deg"] < 165
+assert np.max(np.abs(two.desired.q)) + C.LIMIT_MARGIN < 3.5 and 2.8 + C.LIMIT_MARGIN < 3.5

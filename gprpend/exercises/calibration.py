@@ -178,6 +178,8 @@ def check_derivative_cutoff(rule_cutoffs) -> Feedback:
 
 
 def solve_derivative_cutoff():
+    from gprpend.exercises.calibration import tradeoff_rows  # the trade-off table's numbers
+
     answer = {}
     for placement in ("motor", "output"):
         rows = tradeoff_rows(placement)   # (cutoff, noise, distortion, total)
@@ -219,7 +221,9 @@ def check_best_speed_prediction(prediction) -> Feedback:
 
 
 def solve_best_speed_prediction():
-    errors = two_step_errors()   # speed fraction -> RMS error (deg), measured on the twin
+    from gprpend.exercises.calibration import two_step_errors  # the study's numbers, on the twin
+
+    errors = two_step_errors()   # speed fraction -> RMS error (deg)
     return min(errors, key=errors.get)
 
 
@@ -266,8 +270,9 @@ def check_wider_excitation(excitation_options) -> Feedback:
         return Feedback(False, f"The calibration failed with these options: {exc}")
     default = excitation_outcome({})
     measured = (f"Figure-14 query flagged {out['flagged']:.0%} (default {default['flagged']:.0%}), RMS error "
-                f"{out['rms_deg']:.1f} deg (default {default['rms_deg']:.1f} deg); the training run spans "
-                f"{out['excursion_deg']:.0f} deg.")
+                f"{out['rms_deg']:.1f} deg (default {default['rms_deg']:.1f} deg); the training run's angles span "
+                f"{out['excursion_deg']:.0f} deg (default {default['excursion_deg']:.0f} deg; later periods can "
+                f"revisit angles already covered, so the span need not grow with them).")
     if out["flagged"] < FLAG_TARGET:
         return Feedback(True, f"{measured} The query is inside the training data now. Did the error follow?")
     advice = ("Which setting decides how many different combinations of position, speed and acceleration the "

@@ -37,6 +37,8 @@ def _click(page, text):
 
 
 LIVE_SETUP = """from gprpend import teach
+from gprpend.feedback import turn_back_by_hand
+from gprpend.plants.daq import first_move_check
 from gprpend.studies.teach import teaching_calibration
 from gprpend.widgets.rig import PlantChooser
 from gprpend.widgets.teach import TeachPanel
@@ -44,6 +46,8 @@ from gprpend.widgets.teach import TeachPanel
 chooser = PlantChooser(status=(False, "no rig"))
 chooser.simulated.value = True  # the live rig's code on the simulated device
 rig = chooser.plant
+assert first_move_check(rig).passed  # as notebook 04 does: the loop sign before any playback
+turn_back_by_hand(rig, 0.0)  # the teacher puts the link back
 cal = teaching_calibration(rig)
 panel = TeachPanel(rig, teach.push_template(cal.motion), cal.model, duration=6.0, scene=None)
 panel"""

@@ -1,6 +1,7 @@
 """Every notebook in notebooks/ executes headless, cleanly, within its memory budget, and is
 stored without outputs. Times and kernel peak memory are reported at the end of the run."""
 
+import json
 import sys
 from pathlib import Path
 
@@ -39,6 +40,10 @@ def test_notebook_is_stored_without_outputs(path):
     nb = nbformat.read(path, as_version=4)
     dirty = [i for i, c in enumerate(nb.cells) if c.cell_type == "code" and (c.outputs or c.execution_count)]
     assert not dirty, f"{path.name}: cells {dirty} have stored outputs; clear them before committing"
+    raw = json.loads(path.read_text())
+    no_id = [i for i, c in enumerate(raw["cells"]) if not c.get("id")]
+    assert not no_id, f"{path.name}: cells {no_id} have no id (nbformat 4.5 needs one: nbformat.validator.normalize)"
+    assert len({c["id"] for c in raw["cells"]}) == len(raw["cells"]), f"{path.name}: two cells share an id"
 
 
 @pytest.mark.notebook

@@ -612,22 +612,3 @@ def run_live(rig, desired: Motion, strategy: str, gains: PDGains | None = None, 
     except RigTripped as trip:
         rec = trip.recording
     return rec, tracking_metrics(rec, desired, limit=limit)
-
-
-def turn_back_by_hand(rig, angle: float = 0.0) -> bool:
-    """On a rehearsal only: the operator's hand turning the link back to ``angle`` rad, at rest.
-
-    On a :class:`~gprpend.plants.daq.LiveRig` opened on a
-    :class:`~gprpend.plants.simulated_daq.SimulatedDevice`, puts the simulated link at ``angle``
-    (rad, in the rig's frame; the encoder counts the move) and returns True. On anything else it
-    does nothing and returns False: on the real rig your hand does this, with the drive disabled.
-    """
-    from gprpend.plants.simulated_daq import SimulatedDevice
-
-    angle = finite("angle", angle)
-    device = getattr(rig, "driver", None)
-    if not isinstance(device, SimulatedDevice):
-        return False
-    twin = device.physics.twin
-    twin.reset(twin.angle + rig.config.encoder_sign * (angle - rig.angle))
-    return True

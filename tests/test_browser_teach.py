@@ -37,7 +37,7 @@ def _click(page, text):
 
 
 LIVE_SETUP = """from gprpend import teach
-from gprpend.feedback import turn_back_by_hand
+from gprpend.plants.simulated_daq import turn_back_by_hand
 from gprpend.plants.daq import first_move_check
 from gprpend.studies.teach import teaching_calibration
 from gprpend.widgets.rig import PlantChooser

@@ -11,6 +11,7 @@ from gprpend.motion import Motion, quintic, steps
 from gprpend.plants import spec
 from gprpend.plants.daq import RigNotAtStart
 from gprpend.plants.pendulum import Pendulum
+from gprpend.plants.simulated_daq import turn_back_by_hand
 from gprpend.plants.twin import RigTwin, TwinParameters
 from gprpend.recording import Recording
 
@@ -495,7 +496,7 @@ def test_run_live_refuses_before_anything_moves_and_runs_from_the_start():
         with pytest.raises(RigNotAtStart, match="link is at -17.2 deg"):
             fb.run_live(rig, desired, "PD alone", gains)
         assert len(device.ao_history) == sent and device.ao_volts == 0.0  # refused: nothing was sent
-        assert fb.turn_back_by_hand(rig, 0.0) and abs(rig.angle) < 1e-3
+        assert turn_back_by_hand(rig, 0.0) and abs(rig.angle) < 1e-3
         rec, metrics = fb.run_live(rig, desired, "PD alone", gains)
         assert len(rec) == len(desired) and rec.metadata.get("trip") is None
         assert np.degrees(metrics.errors.rms) < 5 and abs(rec.angle[-1] - 0.8) < 0.1
@@ -523,4 +524,4 @@ def test_run_live_counts_saturation_against_the_rigs_clamp_and_reports_a_trip():
 
 def test_turn_back_by_hand_does_nothing_off_the_simulated_device():
     twin = RigTwin(seed=0)
-    assert fb.turn_back_by_hand(twin, 0.0) is False
+    assert turn_back_by_hand(twin, 0.0) is False

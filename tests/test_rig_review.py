@@ -261,7 +261,7 @@ def test_the_strategies_with_reset_refuse_a_live_link_a_turn_from_the_reference_
     with pytest.raises(daq.RigNotAtStart):
         feedback.compare_strategies(rig, desired, gains, np.zeros(1500), limit=5.0)
     assert device.ao_volts == 0.0 and device.angle == pytest.approx(before, abs=1e-6)
-    feedback.turn_back_by_hand(rig, 0.0)                            # back at the start: it runs
+    sim.turn_back_by_hand(rig, 0.0)                        # back at the start: it runs
     rec = feedback.run_strategy(rig, desired, "PD alone", gains=gains, limit=5.0)
     assert len(rec) == 1500 and abs(rec.angle).max() < 0.05
     rig.close()

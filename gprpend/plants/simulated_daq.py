@@ -73,6 +73,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from gprpend.checks import finite
 from gprpend.plants import spec
 
 READ_ALL_AVAILABLE = -1
@@ -840,3 +841,21 @@ class SimTask:
             if other.running and other is not self and other.physical == self.physical:
                 raise DaqError(f"{self.physical} is reserved by task {other.name!r}: the specified resource is "
                                f"reserved", -50103, self.name)
+
+
+# -- the instructor's hand, on a rehearsal --------------------------------------------------------
+def turn_back_by_hand(rig, angle: float = 0.0) -> bool:
+    """On a rehearsal only: the operator's hand turning the link back to ``angle`` rad, at rest.
+
+    On a :class:`~gprpend.plants.daq.LiveRig` opened on a :class:`SimulatedDevice`, puts the
+    simulated link at ``angle`` (rad, in the rig's frame; the encoder counts the move) and returns
+    True. On anything else it does nothing and returns False: on the real rig your hand does this,
+    with the drive disabled.
+    """
+    angle = finite("angle", angle)
+    device = getattr(rig, "driver", None)
+    if not isinstance(device, SimulatedDevice):
+        return False
+    twin = device.physics.twin
+    twin.reset(twin.angle + rig.config.encoder_sign * (angle - rig.angle))
+    return True
